@@ -1,0 +1,1 @@
+"""Built-in scenarios and reference data (installed as the package ``ssa.data``)."""
