@@ -1,13 +1,64 @@
-"""The ``ssa-sim`` command line: one thin module per subcommand."""
+"""The ``ssa-sim`` command line.
+
+One thin module per subcommand (``cli/<name>.py``), each with ``register(subparsers)``
+that adds its parser and sets ``func`` to a ``run(args) -> int`` function calling one
+library function. Errors map to exit codes here: 0 success, 2 bad input (a message,
+never a traceback), 130 interrupted.
+"""
 
 from __future__ import annotations
 
+import argparse
+import importlib
 import sys
+
+from ssa.errors import InputError
+
+EXIT_OK = 0
+EXIT_INPUT = 2
+EXIT_INTERRUPTED = 130
+
+#: subcommand modules, in the order ``--help`` lists them
+COMMANDS = ["run", "validate", "scenarios", "study"]
+
+
+class _Parser(argparse.ArgumentParser):
+    def error(self, message: str):  # argparse's own usage errors: exit 2, no traceback
+        self.print_usage(sys.stderr)
+        self.exit(EXIT_INPUT, f"ssa-sim: error: {message}\n")
+
+
+def build_parser() -> argparse.ArgumentParser:
+    from ssa import __version__
+
+    parser = _Parser(prog="ssa-sim", description="Space situational awareness simulator (Wang 2011).")
+    parser.add_argument("--version", action="version", version=f"ssa-sim {__version__}")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=_Parser)
+    for name in COMMANDS:
+        try:
+            mod = importlib.import_module(f"cli.{name}")
+        except ModuleNotFoundError as exc:
+            if exc.name == f"cli.{name}":
+                continue  # subcommand not built yet
+            raise
+        mod.register(sub)
+    return parser
 
 
 def main(argv: list[str] | None = None) -> int:
-    print("ssa-sim: the simulator is not built yet", file=sys.stderr)
-    return 1
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if getattr(args, "func", None) is None:
+        parser.print_help(sys.stderr)
+        return EXIT_INPUT
+    try:
+        return int(args.func(args) or 0)
+    except InputError as exc:
+        print(f"ssa-sim: error: {exc}", file=sys.stderr)
+        return EXIT_INPUT
+    except KeyboardInterrupt:
+        print("ssa-sim: interrupted", file=sys.stderr)
+        return EXIT_INTERRUPTED
 
 
 if __name__ == "__main__":

@@ -1,0 +1,9 @@
+"""Exceptions that the CLI maps to exit codes."""
+
+
+class InputError(ValueError):
+    """Bad user input (scenario, recording, command-line value): the CLI exits 2.
+
+    The message names the field (a dotted path where there is one), the value given and
+    what was expected; it is shown to the user as is, without a traceback.
+    """
