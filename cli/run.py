@@ -1,0 +1,132 @@
+"""``ssa-sim run``: simulate a scenario and record every step to MCAP."""
+
+from __future__ import annotations
+
+import argparse
+import os
+import shlex
+import signal
+import sys
+import threading
+from pathlib import Path
+
+from ssa.errors import InputError
+
+DEFAULT_SCENARIO = "sbss-paper"
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "run",
+        help="simulate a scenario and record it to MCAP",
+        description="Simulate a scenario (a TOML file or a built-in name; default sbss-paper) and "
+        "record every step to an MCAP file.",
+    )
+    p.add_argument("scenario", nargs="?", help="scenario TOML file or built-in name (default: sbss-paper)")
+    p.add_argument("--builtin", metavar="NAME", help="built-in scenario name (see `ssa-sim scenarios`)")
+    p.add_argument("-o", "--output", metavar="FILE.mcap", help="recording path (default: <scenario name>.mcap)")
+    p.add_argument("--seed", type=int, help="override simulation.seed")
+    p.add_argument("--duration", type=float, metavar="S", help="override simulation.duration_s [s]")
+    p.add_argument("--step", type=float, metavar="S", help="override simulation.step_s [s]")
+    p.add_argument("--no-record", action="store_true", help="run without writing a recording")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar and no summary")
+    p.set_defaults(func=run)
+
+
+class _StopFlag:
+    """Set by SIGINT/SIGTERM so the loop finishes the current step and the file is closed cleanly."""
+
+    def __init__(self) -> None:
+        self.event = threading.Event()
+        self.signal: int | None = None
+
+    def __call__(self) -> bool:
+        return self.event.is_set()
+
+    def handler(self, signum, frame) -> None:  # noqa: ARG002
+        self.signal = signum
+        self.event.set()
+
+
+def _output_path(args, scenario) -> Path | None:
+    if args.no_record:
+        if args.output:
+            raise InputError("--output: cannot be combined with --no-record")
+        return None
+    path = Path(args.output) if args.output else Path(f"{scenario.name}.mcap")
+    if path.suffix != ".mcap":
+        raise InputError(f"--output: {str(path)!r}: expected a file name ending in .mcap")
+    parent = path.parent if str(path.parent) else Path(".")
+    if not parent.is_dir():
+        raise InputError(f"--output: {str(path)!r}: directory {str(parent)!r} does not exist")
+    if not os.access(parent, os.W_OK):
+        raise InputError(f"--output: {str(path)!r}: directory {str(parent)!r} is not writable")
+    if path.is_dir():
+        raise InputError(f"--output: {str(path)!r} is a directory; expected a file name")
+    return path
+
+
+def run(args) -> int:
+    from ssa.build import build_world
+    from ssa.scenario import load_scenario
+    from ssa.simulation import simulate
+    from ssa.summary import format_summary
+
+    if args.scenario and args.builtin:
+        raise InputError("scenario: give either a scenario file/name or --builtin NAME, not both")
+    scenario = load_scenario(args.builtin or args.scenario or DEFAULT_SCENARIO)
+    scenario = scenario.with_overrides(duration_s=args.duration, step_s=args.step, seed=args.seed)
+    command_line = shlex.join(["ssa-sim", *sys.argv[1:]]) if sys.argv and sys.argv[0] else "ssa-sim run"
+    world, run_info = build_world(scenario, command_line=command_line)
+    path = _output_path(args, scenario)
+
+    stop = _StopFlag()
+    old = {sig: signal.signal(sig, stop.handler) for sig in (signal.SIGINT, signal.SIGTERM)}
+    progress = not args.quiet and sys.stderr.isatty()
+    try:
+        if path is None:
+            result = simulate(world, progress=progress, should_stop=stop)
+        else:
+            from ssa.recording import Recorder
+
+            recorder = Recorder(path, run_info, flush_seconds=world.flush_seconds)
+            try:
+                result = simulate(world, record=recorder, progress=progress, should_stop=stop)
+            except BaseException:
+                recorder.close(interrupted=True)
+                raise
+            recorder.close(interrupted=result.interrupted, outcomes=result.outcomes,
+                           summary=result_summary_dict(result))
+    finally:
+        for sig, h in old.items():
+            signal.signal(sig, h)
+
+    if not args.quiet:
+        print(format_summary(world, result))
+        if path is not None:
+            print(f"recording: {path}")
+    if result.interrupted:
+        print(f"ssa-sim: interrupted after {result.n_steps} of {world.n_steps} steps"
+              + (f"; recording kept at {path}" if path else ""), file=sys.stderr)
+        return 130
+    return 0
+
+
+def result_summary_dict(result) -> dict:
+    """Small JSON-able summary stored with the recording."""
+    m = result.metrics
+    return {
+        "steps": int(result.n_steps),
+        "wall_time_s": round(float(result.wall_time_s), 3),
+        "sensors": {
+            str(int(sid)): {
+                "n_obs_total": int(m["n_obs_total"][-1, i]) if result.n_steps else 0,
+                "J_final": float(m["J"][-1, i]) if result.n_steps else None,
+                "n_decided": int(m["n_decided"][-1, i]) if result.n_steps else 0,
+                "missed": int(m["missed"][-1, i]) if result.n_steps else 0,
+                "false": int(m["false"][-1, i]) if result.n_steps else 0,
+                "misclassified": int(m["misclassified"][-1, i]) if result.n_steps else 0,
+            }
+            for i, sid in enumerate(result.sensor_ids)
+        },
+    }

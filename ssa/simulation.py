@@ -1,0 +1,369 @@
+"""The simulation loop: the only place that knows the order of a step.
+
+One step, at t_k = k * step_s:
+
+1. propagate objects and space sensors (inertial), ground sensors turn with the Earth;
+2. Earth angle theta_E(t); Earth-fixed positions; the cell of every object;
+3. the true state of every cell (class of the object inside; shared cells: see
+   :func:`truth_of_cells`);
+4. each sensor's field of regard (cell centroids, ``sensors.geometry``);
+5. each sensor's policy decides, per cell in its field of regard, whether to observe,
+   from its own belief, with c_obs = gamma * J_i (J before this step's update);
+6. observations sampled, each sensor with its own generator;
+7. the link graph (both sensors in each other's communication region, clear line of
+   sight);
+8. each sensor fuses its own and its linked neighbours' observations of this step
+   (SEED-GUIDE note 6) in one vectorised log-space update;
+9. decisions re-evaluated for every cell a sensor looked at (its field of regard) or
+   whose belief changed; other cells keep their status;
+10. metrics against the truth at this step; per object first view and first correct
+    decision;
+11. record (optional).
+
+Memory is flat in duration: no per-step maps are kept, only per-step metric scalars.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from orbits.earth import inertial_to_fixed
+from sensors.geometry import in_field_of_regard, link_graph
+from sensors.observe import sample_observations
+from ssa.belief import entropy, fused_update, log_belief, probabilities
+from ssa.records import ObjectOutcome, SensorStep, StepMetrics, StepRecord
+from ssa.world import World
+
+#: per-sensor metric names kept for every step, in ``SimulationResult.metrics``
+METRIC_NAMES = (
+    "J",
+    "c_obs",
+    "n_obs_step",
+    "n_obs_total",
+    "n_fused_step",
+    "n_decided",
+    "missed",
+    "false",
+    "misclassified",
+)
+
+
+@dataclass
+class SimulationResult:
+    """What :func:`simulate` returns: per-step metrics as arrays and per-object outcomes."""
+
+    t_s: np.ndarray  # (T,) step times actually run [s]
+    sensor_ids: np.ndarray  # (S,)
+    metrics: dict[str, np.ndarray]  # name -> (T, S), see METRIC_NAMES
+    shared_cells: np.ndarray  # (T,) cells holding more than one object
+    outcomes: list[ObjectOutcome]
+    interrupted: bool
+    wall_time_s: float
+    final_probabilities: np.ndarray  # (S, N, K)
+    final_decided: np.ndarray  # (S, N) bool
+    final_decision: np.ndarray  # (S, N) int8
+    final_n_obs: np.ndarray  # (S, N) observations absorbed per cell (own + fused)
+    final_object_cells: np.ndarray  # (No,) cell of each object at the last step (-1 outside)
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def n_steps(self) -> int:
+        return len(self.t_s)
+
+
+def truth_of_cells(object_cells: np.ndarray, object_ids: np.ndarray, object_labels: np.ndarray,
+                   n_cells: int) -> tuple[np.ndarray, int]:
+    """True state of every cell (N,) int8 and the number of cells holding several objects.
+
+    A cell is 0 (empty) unless an object is inside; it takes the label (1 = F, 2 = G) of
+    the object inside. Several objects in one cell break the seed's one-object-per-cell
+    assumption; the rule is then deterministic: the object with the **smallest id**
+    decides the cell's state. Objects outside the domain (cell -1) are ignored.
+    """
+    truth = np.zeros(n_cells, dtype=np.int8)
+    inside = object_cells >= 0
+    if not inside.any():
+        return truth, 0
+    cells = object_cells[inside]
+    ids = object_ids[inside]
+    labels = object_labels[inside]
+    order = np.lexsort((ids, cells))  # by cell, then id
+    cells_sorted = cells[order]
+    first = np.ones(len(order), dtype=bool)
+    first[1:] = cells_sorted[1:] != cells_sorted[:-1]
+    truth[cells_sorted[first]] = labels[order][first]
+    n_unique = int(first.sum())
+    counts = np.diff(np.append(np.flatnonzero(first), len(order)))
+    return truth, int((counts > 1).sum()) if n_unique else 0
+
+
+def _policy_c_obs(policy, J: np.ndarray) -> np.ndarray:
+    gamma = getattr(policy, "gamma", None)
+    return gamma * J if gamma is not None else np.full_like(J, np.nan)
+
+
+def _error_counts(decided: np.ndarray, decision: np.ndarray, truth: np.ndarray):
+    """Missed, false and misclassified counts per sensor (S,) for maps (S, N) against truth (N,)."""
+    occupied = truth > 0
+    says_empty = decision == 0
+    missed = np.count_nonzero(decided & says_empty & occupied, axis=1)
+    false = np.count_nonzero(decided & ~says_empty & ~occupied, axis=1)
+    miscls = np.count_nonzero(decided & ~says_empty & occupied & (decision != truth), axis=1)
+    return missed, false, miscls
+
+
+class Simulation:
+    """Mutable state of one run of a :class:`~ssa.world.World`; advance with :meth:`step`.
+
+    Each sensor keeps its own belief map (log space), its own count of absorbed
+    observations per cell and its own decisions.
+    """
+
+    def __init__(self, world: World):
+        self.world = world
+        grid = world.grid
+        S, N, K = len(world.sensors), grid.n_cells, world.n_states
+        self.S, self.N, self.K = S, N, K
+        self.k = 0
+        self.centroids = grid.centroids
+        self.logp = log_belief(np.broadcast_to(world.prior, (S, N, K)).reshape(S * N, K))
+        self.H = entropy(self.logp).reshape(S, N)
+        self.H_max_total = np.log(K) * N
+        self.n_obs = np.zeros((S, N), dtype=np.int64)
+        self.decided = np.zeros((S, N), dtype=bool)
+        self.decision = np.zeros((S, N), dtype=np.int8)
+        self.n_obs_total = np.zeros(S, dtype=np.int64)
+        self.log_likelihood = np.log(world.sensors.likelihood)
+        root = np.random.SeedSequence(world.seed)
+        # purpose 0: populations (drawn when the world is built); 1: observations per sensor
+        obs_seeds = root.spawn(2)[1].spawn(S)
+        self.rngs = [np.random.default_rng(s) for s in obs_seeds]
+        self.last_object_cells = np.full(len(world.object_ids), -1, dtype=np.int64)
+        self.first_view = np.full(len(world.object_ids), np.nan)
+        self.first_correct = np.full(len(world.object_ids), np.nan)
+        self.first_correct_sensor = np.full(len(world.object_ids), -1, dtype=np.int64)
+        occ = world.sensors.occulting_radius
+        self._occlusion_groups = [
+            (np.flatnonzero(np.isnan(occ)), None),
+            *[(np.flatnonzero(occ == r), float(r)) for r in np.unique(occ[~np.isnan(occ)])],
+        ]
+
+    # -- pieces of a step -------------------------------------------------------------
+
+    def fields_of_regard(self, sensor_fixed: np.ndarray) -> np.ndarray:
+        """(S, N) bool: which cell centroids each sensor can see."""
+        s = self.world.sensors
+        out = np.zeros((self.S, self.N), dtype=bool)
+        for rows, radius in self._occlusion_groups:
+            if len(rows):
+                out[rows] = in_field_of_regard(sensor_fixed[rows], self.centroids, s.max_range[rows],
+                                               s.max_half_angle[rows], occulting_radius=radius)
+        return out
+
+    def J(self) -> np.ndarray:
+        """Uncertainty cost (5.17) per sensor (S,), cells counted (SEED-GUIDE note 3)."""
+        return self.H.sum(axis=1) / self.H_max_total
+
+    def step(self, want_record: bool = False, want_beliefs: bool = False) -> StepRecord | StepMetrics:
+        """Advance one step; return the full :class:`StepRecord` if asked, else the metrics."""
+        w = self.world
+        S, N, K = self.S, self.N, self.K
+        t = self.k * w.step_s
+        theta = w.theta0 + _omega() * t
+
+        # 1-3. propagate, Earth-fixed cells, truth
+        r_o, v_o = w.object_states(t)
+        r_s, v_s = w.sensors.positions(t, w.theta0)
+        obj_fixed = inertial_to_fixed(r_o, theta)
+        sen_fixed = inertial_to_fixed(r_s, theta)
+        obj_cells = w.grid.cell_of(obj_fixed) if len(r_o) else np.empty(0, dtype=np.int64)
+        truth, shared = truth_of_cells(obj_cells, w.object_ids, w.object_labels, N)
+
+        # 4. fields of regard
+        fov = self.fields_of_regard(sen_fixed)
+
+        # 5-6. choose and take observations, per sensor
+        J_before = self.J()
+        c_obs = _policy_c_obs(w.policy, J_before)
+        logp3 = self.logp.reshape(S, N, K)
+        fov_cells = [np.flatnonzero(fov[s]) for s in range(S)]
+        obs_cells, obs_values = [], []
+        for s in range(S):
+            cells = fov_cells[s]
+            if len(cells):
+                want = w.policy.wants(logp3[s, cells], w.sensors.likelihood[s], self.n_obs[s, cells], J_before[s])
+                cells = cells[want]
+            values = sample_observations(w.sensors.likelihood[s], truth[cells], self.rngs[s]) if len(cells) \
+                else np.empty(0, dtype=np.int8)
+            obs_cells.append(cells)
+            obs_values.append(values)
+        n_obs_step = np.array([len(c) for c in obs_cells], dtype=np.int64)
+        self.n_obs_total += n_obs_step
+
+        # 7. links (symmetric, self excluded)
+        s_ = w.sensors
+        links = link_graph(sen_fixed, s_.comm_range, s_.comm_half_angle,
+                           occulting_radius=s_.link_occulting_radius) if S > 1 else np.zeros((1, 1), bool)
+        reach = links | np.eye(S, dtype=bool)  # reach[r, j]: receiver r gets sensor j's observations
+
+        # 8. fuse: every observation goes to its taker and the taker's neighbours
+        touched = np.empty(0, dtype=np.int64)
+        n_fused = np.zeros(S, dtype=np.int64)
+        if n_obs_step.sum():
+            src = np.repeat(np.arange(S), n_obs_step)
+            cells_all = np.concatenate(obs_cells)
+            vals_all = np.concatenate(obs_values)
+            recv_lists = [np.flatnonzero(reach[:, j]) for j in range(S)]
+            n_recv = np.array([len(recv_lists[j]) for j in range(S)])
+            rep = n_recv[src]
+            f_src = np.repeat(src, rep)
+            f_cells = np.repeat(cells_all, rep)
+            f_vals = np.repeat(vals_all, rep)
+            f_recv = np.concatenate([np.tile(recv_lists[j], n) for j, n in enumerate(n_obs_step) if n])
+            flat = f_recv * N + f_cells
+            touched = fused_update(self.logp, flat, f_vals, self.log_likelihood, sensor=f_src)
+            counts = np.bincount(flat, minlength=S * N).reshape(S, N)
+            self.n_obs += counts
+            n_fused = counts.sum(axis=1)
+            self.H.reshape(-1)[touched] = entropy(self.logp[touched])
+
+        # 9. decisions re-evaluated where looked at or changed
+        J_after = self.J()
+        changed = np.zeros((S, N), dtype=bool)
+        changed.reshape(-1)[touched] = True
+        review = changed | fov
+        for s in range(S):
+            cells = np.flatnonzero(review[s])
+            if len(cells):
+                dec, choice = w.policy.decide(logp3[s, cells], w.sensors.likelihood[s], self.n_obs[s, cells], J_after[s])
+                self.decided[s, cells] = dec
+                self.decision[s, cells] = choice
+
+        # 10. metrics and per-object outcomes
+        missed, false, miscls = _error_counts(self.decided, self.decision, truth)
+        metrics = StepMetrics(
+            J=J_after, c_obs=c_obs, n_obs_step=n_obs_step, n_obs_total=self.n_obs_total.copy(),
+            n_fused_step=n_fused, n_decided=self.decided.sum(axis=1), missed=missed, false=false,
+            misclassified=miscls, shared_cells=shared,
+        )
+        self._update_outcomes(t, obj_cells, fov)
+        self.last_object_cells = obj_cells
+        self.k += 1
+        if not want_record:
+            return metrics
+
+        # 11. the record
+        touched_s = touched // N
+        bounds = np.searchsorted(touched_s, np.arange(S + 1))
+        probs_touched = probabilities(self.logp[touched]) if len(touched) else np.empty((0, K))
+        sensors = []
+        for s in range(S):
+            lo, hi = bounds[s], bounds[s + 1]
+            dec_cells = np.flatnonzero(self.decided[s])
+            sensors.append(SensorStep(
+                field_of_regard=fov_cells[s], observed=obs_cells[s], values=obs_values[s],
+                changed_cells=touched[lo:hi] - s * N, changed_probs=probs_touched[lo:hi],
+                decided_cells=dec_cells, decisions=self.decision[s, dec_cells],
+            ))
+        iu, ju = np.nonzero(np.triu(links, 1))
+        ids = w.sensors.ids
+        return StepRecord(
+            step=self.k - 1, t_s=t, earth_angle_rad=float(theta),
+            object_ids=w.object_ids, object_labels=w.object_labels, object_r=r_o, object_v=v_o,
+            object_cells=obj_cells, sensor_ids=ids, sensor_r=r_s, sensor_v=v_s, sensors=sensors,
+            links=np.stack([ids[iu], ids[ju]], axis=1) if len(iu) else np.empty((0, 2), dtype=np.int64),
+            metrics=metrics,
+            beliefs=probabilities(self.logp).reshape(S, N, K) if want_beliefs else None,
+        )
+
+    def _update_outcomes(self, t: float, obj_cells: np.ndarray, fov: np.ndarray) -> None:
+        if not len(obj_cells):
+            return
+        inside = obj_cells >= 0
+        c = np.where(inside, obj_cells, 0)
+        seen = inside & fov[:, c].any(axis=0)
+        self.first_view[np.isnan(self.first_view) & seen] = t
+        correct = self.decided[:, c] & (self.decision[:, c] == self.world.object_labels[None, :]) & inside[None, :]
+        new = np.isnan(self.first_correct) & correct.any(axis=0)
+        if new.any():
+            self.first_correct[new] = t
+            who = np.argmax(correct[:, new], axis=0)  # lowest sensor row that is correct
+            self.first_correct_sensor[new] = self.world.sensors.ids[who]
+
+    def outcomes(self) -> list[ObjectOutcome]:
+        w = self.world
+        out = []
+        for i, oid in enumerate(w.object_ids):
+            fv, fc = self.first_view[i], self.first_correct[i]
+            out.append(ObjectOutcome(
+                id=int(oid), label=int(w.object_labels[i]),
+                first_view_s=None if np.isnan(fv) else float(fv),
+                first_correct_s=None if np.isnan(fc) else float(fc),
+                first_correct_sensor=None if self.first_correct_sensor[i] < 0 else int(self.first_correct_sensor[i]),
+            ))
+        return out
+
+
+def _omega() -> float:
+    from orbits.constants import OMEGA_EARTH
+
+    return OMEGA_EARTH
+
+
+def simulate(world: World, *, record=None, progress: bool = False,
+             should_stop: Callable[[], bool] | None = None) -> SimulationResult:
+    """Run ``world`` for its n_steps; return per-step metrics (T, S) and per-object outcomes.
+
+    ``record``: an open :class:`ssa.recording.Recorder` (or None); each step is written
+    to it, with full belief maps on its keyframe steps. The caller closes it.
+    ``progress``: show a tqdm bar on stderr (appears after one second).
+    ``should_stop``: polled once per step; when it returns True the run stops cleanly
+    after the current step and the result says ``interrupted``.
+    """
+    sim = Simulation(world)
+    T, S = world.n_steps, len(world.sensors)
+    store = {name: np.zeros((T, S)) for name in METRIC_NAMES}
+    shared = np.zeros(T, dtype=np.int64)
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=T, unit="step", delay=1.0, leave=False, dynamic_ncols=True)
+    t0 = time.perf_counter()
+    interrupted = False
+    k = 0
+    try:
+        for k in range(T):
+            if record is not None:
+                rec = sim.step(want_record=True, want_beliefs=record.keyframe_due(k))
+                record.write_step(rec)
+                m = rec.metrics
+            else:
+                m = sim.step()
+            for name in METRIC_NAMES:
+                store[name][k] = getattr(m, name)
+            shared[k] = m.shared_cells
+            if bar is not None:
+                bar.update(1)
+            if should_stop is not None and should_stop():
+                interrupted = k + 1 < T
+                k += 1
+                break
+        else:
+            k = T
+    finally:
+        if bar is not None:
+            bar.close()
+    wall = time.perf_counter() - t0
+    return SimulationResult(
+        t_s=world.times()[:k], sensor_ids=world.sensors.ids.copy(),
+        metrics={name: arr[:k] for name, arr in store.items()}, shared_cells=shared[:k],
+        outcomes=sim.outcomes(), interrupted=interrupted, wall_time_s=wall,
+        final_probabilities=probabilities(sim.logp).reshape(S, sim.N, sim.K),
+        final_decided=sim.decided.copy(), final_decision=sim.decision.copy(),
+        final_n_obs=sim.n_obs, final_object_cells=sim.last_object_cells.copy(),
+    )

@@ -1,0 +1,109 @@
+"""End-of-run summary: per sensor and per object, as plain-text tables and as data."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from orbits.constants import R_GEO
+
+LABEL_NAMES = {0: "empty", 1: "F", 2: "G"}
+
+
+def is_geo(a_km: np.ndarray, e: np.ndarray, *, tol_km: float = 50.0, e_max: float = 1e-3) -> np.ndarray:
+    """True for near-circular orbits within ``tol_km`` of the geosynchronous radius."""
+    return (np.abs(np.asarray(a_km) - R_GEO) <= tol_km) & (np.asarray(e) <= e_max)
+
+
+@dataclass(frozen=True)
+class ObjectStatus:
+    """An object's fate in a run. Times in s from the epoch; None where it never happened."""
+
+    id: int
+    label: int
+    geo: bool
+    first_view_s: float | None
+    first_correct_s: float | None
+    first_correct_sensor: int | None
+    final_cell: int
+    final_observers: tuple[int, ...]  # sensor ids whose belief absorbed observations of its final cell
+    final_correct: tuple[int, ...]  # those of them that end with the correct decision there
+
+
+def object_statuses(world, result) -> list[ObjectStatus]:
+    """Per object: first view, first correct decision, and the end state at its final cell."""
+    out = []
+    a = getattr(world.objects, "a", np.full(len(world.object_ids), np.nan))
+    e = getattr(world.objects, "e", np.full(len(world.object_ids), np.nan))
+    geo = is_geo(a, e) if len(world.object_ids) else np.zeros(0, bool)
+    ids = world.sensors.ids
+    for i, oc in enumerate(result.outcomes):
+        c = int(result.final_object_cells[i]) if len(result.final_object_cells) else -1
+        if c >= 0:
+            observers = np.flatnonzero(result.final_n_obs[:, c] > 0)
+            ok = observers[result.final_decided[observers, c] & (result.final_decision[observers, c] == oc.label)]
+        else:
+            observers = ok = np.empty(0, dtype=int)
+        out.append(ObjectStatus(
+            id=oc.id, label=oc.label, geo=bool(geo[i]), first_view_s=oc.first_view_s,
+            first_correct_s=oc.first_correct_s, first_correct_sensor=oc.first_correct_sensor,
+            final_cell=c, final_observers=tuple(int(ids[s]) for s in observers),
+            final_correct=tuple(int(ids[s]) for s in ok),
+        ))
+    return out
+
+
+def _hours(t: float | None) -> str:
+    return "never" if t is None else f"{t / 3600.0:.2f} h"
+
+
+def _table(header: list[str], rows: list[list[str]]) -> str:
+    widths = [max(len(h), *(len(r[i]) for r in rows)) if rows else len(h) for i, h in enumerate(header)]
+    line = "  ".join(h.ljust(w) for h, w in zip(header, widths))
+    sep = "  ".join("-" * w for w in widths)
+    body = ["  ".join(c.ljust(w) for c, w in zip(r, widths)) for r in rows]
+    return "\n".join([line, sep, *body])
+
+
+def format_summary(world, result) -> str:
+    """The run summary printed by ``ssa-sim run``: one table per sensor, one per object."""
+    m = result.metrics
+    T = result.n_steps
+    lines = [f"{T} steps of {world.step_s:g} s ({T * world.step_s / 3600.0:.1f} h simulated) "
+             f"in {result.wall_time_s:.2f} s wall" + (" [interrupted]" if result.interrupted else "")]
+    rows = []
+    for i, sid in enumerate(world.sensors.ids):
+        last = (lambda name: m[name][-1, i]) if T else (lambda name: 0)
+        rows.append([str(int(sid)), world.sensors.names[i] or "-", world.sensors.kinds[i],
+                     f"{int(last('n_obs_total'))}", f"{last('J'):.4f}", f"{int(last('n_decided'))}",
+                     f"{int(last('missed'))}", f"{int(last('false'))}", f"{int(last('misclassified'))}"])
+    lines += ["", "sensors (final step)",
+              _table(["id", "name", "kind", "observations", "J", "decided", "missed", "false", "misclassified"], rows)]
+    statuses = object_statuses(world, result)
+    if statuses:
+        rows = []
+        for s in statuses:
+            verdict = (f"{len(s.final_correct)}/{len(s.final_observers)} observers correct"
+                       if s.final_observers else "cell never observed")
+            rows.append([str(s.id), LABEL_NAMES[s.label], "GEO" if s.geo else "off-GEO",
+                         _hours(s.first_view_s),
+                         _hours(s.first_correct_s) + (f" (sensor {s.first_correct_sensor})"
+                                                     if s.first_correct_sensor is not None else ""),
+                         str(s.final_cell), verdict])
+        lines += ["", "objects",
+                  _table(["id", "class", "orbit", "first view", "first correct decision", "final cell",
+                          "end state at final cell"], rows)]
+        geo_ok = [s for s in statuses if s.geo]
+        off = [s for s in statuses if not s.geo]
+        if geo_ok:
+            good = sum(1 for s in geo_ok if s.final_observers and len(s.final_correct) == len(s.final_observers))
+            lines.append(f"GEO objects decided correctly by every sensor that observed their cell: {good}/{len(geo_ok)}")
+        if off:
+            good = sum(1 for s in off if s.final_observers and len(s.final_correct) == len(s.final_observers))
+            lines.append(f"off-GEO objects decided correctly at their final cell by every observer: {good}/{len(off)}"
+                         " (identity transition model: moving objects defeat it, as in the seed)")
+    if int(result.shared_cells.max(initial=0)):
+        lines.append(f"cells shared by several objects: up to {int(result.shared_cells.max())} at a step "
+                     f"({int((result.shared_cells > 0).sum())} steps); the lowest object id sets the cell's state")
+    return "\n".join(lines)
