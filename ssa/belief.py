@@ -38,13 +38,13 @@ def _check_distribution(name: str, p: np.ndarray) -> None:
     if not np.all(np.isfinite(p)):
         raise ValueError(f"{name} must be finite; got non-finite entries")
     if np.any(p < 0):
-        raise ValueError(f"{name} must be >= 0; got minimum {p.min()!r}")
+        raise ValueError(f"{name} must be >= 0; got minimum {float(p.min())!r}")
     s = p.sum(axis=-1)
     bad = np.abs(s - 1.0) > _PROB_TOL
     if np.any(bad):
         first = np.unravel_index(int(np.argmax(bad)), s.shape)
         raise ValueError(
-            f"{name} rows must sum to 1 within {_PROB_TOL:g}; row {first} sums to {s[first]!r}"
+            f"{name} rows must sum to 1 within {_PROB_TOL:g}; row {first} sums to {float(s[first])!r}"
         )
 
 

@@ -74,12 +74,12 @@ def _check_rows(name, arr):
     if not np.all(np.isfinite(arr)):
         raise ValueError(f"{name} must be finite; got {arr!r}" if arr.size < 20 else f"{name} must be finite")
     if np.any(arr < 0):
-        raise ValueError(f"{name} must be >= 0; got minimum {arr.min()!r}")
+        raise ValueError(f"{name} must be >= 0; got minimum {float(arr.min())!r}")
     s = arr.sum(axis=-1)
     bad = np.abs(s - 1.0) > _PROB_TOL
     if np.any(bad):
         first = np.unravel_index(int(np.argmax(bad)), s.shape)
-        raise ValueError(f"{name} rows must sum to 1 within {_PROB_TOL:g}; row {first} sums to {s[first]!r}")
+        raise ValueError(f"{name} rows must sum to 1 within {_PROB_TOL:g}; row {first} sums to {float(s[first])!r}")
 
 
 def _check_likelihood(likelihood, k=None):
@@ -103,33 +103,73 @@ def _check_cost(cost, k):
     return np.ascontiguousarray(c)
 
 
-def _prepare(prior, likelihood, c_obs, cost, max_obs):
-    """Validate; return (pi (n, K), batch shape, likelihood, cost, c (n,), max_obs)."""
+def _prepare(prior, likelihood, c_obs, cost, max_obs, check_prior=True):
+    """Validate; return (pi (n, K), batch shape, likelihood, cost, c, c_step, max_obs).
+
+    ``c`` is (1,) with ``c_step`` 0 for a scalar c_obs, else (n,) with ``c_step`` 1. With
+    ``check_prior=False`` the prior rows are left to the kernel's on-the-fly check.
+    """
     max_obs = _check_int("max_obs", max_obs, 0)
     pi = np.asarray(prior, dtype=np.float64)
     if pi.ndim < 1 or pi.shape[-1] < 2:
         raise ValueError(f"prior must have shape (..., K) with K >= 2; got {pi.shape}")
     k = pi.shape[-1]
     lik = _check_likelihood(likelihood, k)
-    _check_rows("prior", pi)
+    if check_prior:
+        _check_rows("prior", pi)
     cst = _check_cost(cost, k)
     batch = pi.shape[:-1]
+    n = int(np.prod(batch, dtype=np.int64))
     c = np.asarray(c_obs, dtype=np.float64)
-    try:
-        c = np.broadcast_to(c, batch)
-    except ValueError:
-        raise ValueError(f"c_obs of shape {c.shape} does not broadcast to the prior's batch shape {batch}") from None
     if not np.all(np.isfinite(c)) or np.any(c < 0):
         raise ValueError(f"c_obs must be finite and >= 0; got {np.asarray(c_obs)!r}")
-    n = int(np.prod(batch, dtype=np.int64))
-    return (
-        np.ascontiguousarray(pi.reshape(n, k)),
-        batch,
-        lik,
-        cst,
-        np.ascontiguousarray(c.reshape(n)),
-        max_obs,
-    )
+    try:
+        np.broadcast_shapes(c.shape, batch)
+        if np.broadcast_shapes(c.shape, batch) != batch:
+            raise ValueError
+    except ValueError:
+        raise ValueError(f"c_obs of shape {c.shape} does not broadcast to the prior's batch shape {batch}") from None
+    if c.size == 1:
+        c_flat, c_step = c.reshape(1).copy(), 0
+    else:
+        c_flat, c_step = np.ascontiguousarray(np.broadcast_to(c, batch).reshape(n)), 1
+    return np.ascontiguousarray(pi.reshape(n, k)), batch, lik, cst, c_flat, c_step, max_obs
+
+
+def _bad_prior(pi, row, batch):
+    """ValueError for prior row ``row`` of the flattened (n, K) prior."""
+    where = np.unravel_index(row, batch) if batch else ()
+    p = pi[row]
+    if not np.all(np.isfinite(p)):
+        what = "must be finite"
+    elif np.any(p < 0):
+        what = "must be >= 0"
+    else:
+        what = f"must sum to 1 within {_PROB_TOL:g} (sums to {float(p.sum())!r})"
+    return ValueError(f"prior rows {what}; row {tuple(int(i) for i in where)} is {p.tolist()}")
+
+
+def _run(pi, batch, lik, cst, c, c_step, max_obs, settle):
+    """numba path: (risk (n, max_obs+1), observe (n,), decision (n,))."""
+    n, k = pi.shape
+    mc, offsets = _tables(lik, cst, max_obs)
+    risk = np.empty((n, max_obs + 1))
+    observe = np.empty(n, dtype=np.bool_)
+    decision = np.empty(n, dtype=np.int64)
+    if k in (2, 3):
+        kernel = _kernels.risk_table_k3 if k == 3 else _kernels.risk_table_k2
+        bad = np.empty((n + _kernels._BLOCK - 1) // _kernels._BLOCK, dtype=np.int64)
+        kernel(pi, cst, mc, offsets, c, c_step, _PROB_TOL, settle, risk, decision, observe, bad)
+        if n and bad.max() >= 0:
+            raise _bad_prior(pi, int(bad[bad >= 0].min()), batch)
+    else:
+        _check_rows("prior", pi)
+        c_full = np.ascontiguousarray(np.broadcast_to(c, (n,))) if c_step == 0 else c
+        if settle:
+            _kernels.observe_only(pi, cst, mc, offsets, c_full, observe, decision)
+        else:
+            _kernels.risk_table(pi, cst, mc, offsets, c_full, risk, decision, observe)
+    return risk, observe, decision
 
 
 # ---------------------------------------------------------------------------
@@ -248,18 +288,22 @@ def sequential_decision(prior, likelihood, c_obs, *, cost=None, max_obs: int = 4
     ``risk[..., L]`` is the exact minimum over all deterministic rules based on exactly
     L looks, including ``L * c_obs``.
     """
-    pi, batch, lik, cst, c, max_obs = _prepare(prior, likelihood, c_obs, cost, max_obs)
-    if backend == "numpy":
-        risk, observe, decision = _risk_numpy(pi, lik, cst, c, max_obs)
-    elif backend == "numba":
-        mc, offsets = _tables(lik, cst, max_obs)
-        n = pi.shape[0]
-        risk = np.empty((n, max_obs + 1))
-        observe = np.empty(n, dtype=np.bool_)
-        decision = np.empty(n, dtype=np.int64)
-        _kernels.risk_table(pi, cst, mc, offsets, c, risk, decision, observe)
-    else:
+    if backend not in ("numba", "numpy", "numba-generic"):
         raise ValueError(f"backend must be 'numba' or 'numpy'; got {backend!r}")
+    pi, batch, lik, cst, c, c_step, max_obs = _prepare(
+        prior, likelihood, c_obs, cost, max_obs, check_prior=backend != "numba"
+    )
+    if backend == "numpy":
+        risk, observe, decision = _risk_numpy(pi, lik, cst, np.broadcast_to(c, pi.shape[:1]), max_obs)
+    elif backend == "numba-generic":  # the any-K per-cell kernel (tested against the K = 2, 3 ones)
+        risk = np.empty((pi.shape[0], max_obs + 1))
+        observe = np.empty(pi.shape[0], dtype=np.bool_)
+        decision = np.empty(pi.shape[0], dtype=np.int64)
+        mc, offsets = _tables(lik, cst, max_obs)
+        c_full = np.ascontiguousarray(np.broadcast_to(c, pi.shape[:1]))
+        _kernels.risk_table(pi, cst, mc, offsets, c_full, risk, decision, observe)
+    else:
+        risk, observe, decision = _run(pi, batch, lik, cst, c, c_step, max_obs, settle=False)
     return SequentialDecision(
         risk.reshape(batch + (max_obs + 1,)), observe.reshape(batch), decision.reshape(batch)
     )
@@ -273,12 +317,8 @@ def should_observe(prior, likelihood, c_obs, *, cost=None, max_obs: int = 4, ret
     partial outcome sum cannot beat stopping, and stops at the first L that does.
     Returns observe (...) bool, or (observe, decision) with ``return_decision``.
     """
-    pi, batch, lik, cst, c, max_obs = _prepare(prior, likelihood, c_obs, cost, max_obs)
-    mc, offsets = _tables(lik, cst, max_obs)
-    n = pi.shape[0]
-    observe = np.empty(n, dtype=np.bool_)
-    decision = np.empty(n, dtype=np.int64)
-    _kernels.observe_only(pi, cst, mc, offsets, c, observe, decision)
+    pi, batch, lik, cst, c, c_step, max_obs = _prepare(prior, likelihood, c_obs, cost, max_obs, check_prior=False)
+    _, observe, decision = _run(pi, batch, lik, cst, c, c_step, max_obs, settle=True)
     if return_decision:
         return observe.reshape(batch), decision.reshape(batch)
     return observe.reshape(batch)
