@@ -1,0 +1,565 @@
+"""MCAP recording of a run: every step, self-describing, readable without ssa-sim.
+
+This is the only module that imports ``mcap``. A recording holds protobuf messages whose
+schemas (:mod:`ssa.schemas`) are embedded, so ``mcap.reader.make_reader`` with
+``mcap_protobuf.decoder.DecoderFactory`` decodes everything with no ssa-sim code. The
+topics, fields, units and dtypes are listed in ``docs/recording.md``.
+
+File life: :class:`Recorder` writes to a hidden partial file next to ``path``
+(``.<name>.<pid>.partial``) and renames it to ``path`` when closed, also when the run
+was interrupted (the file is then finished and indexed, with status ``interrupted``).
+Every ``flush_seconds`` of wall time the chunk in progress is written out and the OS
+file flushed, so a killed process leaves a partial file whose content up to the last
+flush is readable by a streaming reader (:func:`read_messages` handles such files).
+:meth:`Recorder.abort` removes the partial file.
+
+Log times are simulation times, ``epoch_ns + round(t_s * 1e9)`` [ns]; nothing in the file
+depends on the wall clock except where chunks end, which follows the flushes
+(``flush_seconds=None`` or ``0`` makes equal runs give byte-identical files).
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import math
+import os
+import struct
+import time
+from collections.abc import Iterable, Iterator
+from pathlib import Path
+
+import numpy as np
+from mcap.exceptions import EndOfFile
+from mcap.opcode import Opcode
+from mcap.reader import NonSeekingReader
+from mcap.well_known import MessageEncoding, SchemaEncoding
+from mcap.writer import LIBRARY_IDENTIFIER, CompressionType, Writer
+from mcap_protobuf.decoder import DecoderFactory
+
+from ssa import __version__
+from ssa.records import ObjectOutcome, RunInfo, StepRecord
+from ssa.schemas import BYTES_DTYPES, FILE_DESCRIPTOR_SET, MESSAGES, TOPICS, full_name
+
+#: Format version of the recording layout, in the ``ssa-sim`` metadata record.
+RECORDING_FORMAT = "1"
+#: Name of the metadata record written when the recording starts (run.metadata).
+METADATA_NAME = "ssa-sim"
+#: Name of the metadata record written when the recording is closed.
+RESULT_METADATA_NAME = "ssa-sim-result"
+
+_COMPRESSION = {"zstd": CompressionType.ZSTD, "lz4": CompressionType.LZ4, "none": CompressionType.NONE}
+_MAGIC = b"\x89MCAP0\r\n"
+
+_Truth, _ObjectState = MESSAGES["Truth"], MESSAGES["ObjectState"]
+_Sensors, _SensorState = MESSAGES["Sensors"], MESSAGES["SensorState"]
+_Links = MESSAGES["Links"]
+_Belief, _SensorBelief = MESSAGES["Belief"], MESSAGES["SensorBelief"]
+_BeliefKeyframe, _SensorMap = MESSAGES["BeliefKeyframe"], MESSAGES["SensorMap"]
+_Decisions, _SensorDecisions = MESSAGES["Decisions"], MESSAGES["SensorDecisions"]
+_Metrics, _SensorMetrics = MESSAGES["Metrics"], MESSAGES["SensorMetrics"]
+
+
+def partial_path_for(path: str | os.PathLike, pid: int | None = None) -> Path:
+    """The hidden file a recording of ``path`` is written to before the final rename."""
+    p = Path(path)
+    return p.with_name(f".{p.name}.{os.getpid() if pid is None else pid}.partial")
+
+
+def _i4(a) -> bytes:
+    return np.asarray(a).astype("<i4", copy=False).tobytes()
+
+
+def _u1(a) -> bytes:
+    return np.asarray(a).astype("u1", copy=False).tobytes()
+
+
+def _f8(a) -> bytes:
+    return np.asarray(a).astype("<f8", copy=False).tobytes()
+
+
+def _grid_shape(r_inner: np.ndarray, theta_start: np.ndarray) -> tuple[int, int]:
+    """(n_rings, n_sectors) if cell = ring * n_sectors + sector holds, else (0, 0)."""
+    n = len(r_inner)
+    if n == 0:
+        return 0, 0
+    n_sectors = int(np.argmax(r_inner != r_inner[0])) or n
+    if n % n_sectors:
+        return 0, 0
+    ri = r_inner.reshape(-1, n_sectors)
+    th = theta_start.reshape(-1, n_sectors)
+    if np.all(ri == ri[:, :1]) and np.all(th == th[:1]) and np.all(np.diff(ri[:, 0]) > 0):
+        return n // n_sectors, n_sectors
+    return 0, 0
+
+
+def _check_run(run: RunInfo) -> tuple[int, int]:
+    """Validate the static description; return (N, K)."""
+    K = run.n_states
+    if K not in (2, 3):
+        raise ValueError(f"run.n_states: {K!r}; expected 2 or 3")
+    if not (isinstance(run.keyframe_every, (int, np.integer)) and run.keyframe_every >= 1):
+        raise ValueError(f"run.keyframe_every: {run.keyframe_every!r}; expected an integer >= 1")
+    if not (run.step_s > 0 and np.isfinite(run.step_s)):
+        raise ValueError(f"run.step_s: {run.step_s!r}; expected a finite time step > 0 [s]")
+    if not (isinstance(run.n_steps, (int, np.integer)) and run.n_steps >= 0):
+        raise ValueError(f"run.n_steps: {run.n_steps!r}; expected an integer >= 0")
+    if not (isinstance(run.epoch_ns, (int, np.integer)) and run.epoch_ns >= 0):
+        raise ValueError(f"run.epoch_ns: {run.epoch_ns!r}; expected Unix nanoseconds >= 0")
+    N = np.shape(run.r_inner_km)[0] if np.ndim(run.r_inner_km) == 1 else -1
+    for name in ("r_inner_km", "r_outer_km", "theta_start_rad", "theta_end_rad"):
+        if np.shape(getattr(run, name)) != (N,) or N < 1:
+            raise ValueError(f"run.{name}: shape {np.shape(getattr(run, name))}; expected ({max(N, 1)},), "
+                             "one value per cell, the same for the four bounds")
+    if np.shape(run.prior) != (N, K):
+        raise ValueError(f"run.prior: shape {np.shape(run.prior)}; expected (N, K) = ({N}, {K})")
+    ids = [s.id for s in run.sensors]
+    if len(set(ids)) != len(ids):
+        raise ValueError(f"run.sensors: ids {ids}; expected distinct ids")
+    for s in run.sensors:
+        if np.shape(s.likelihood) != (K, K):
+            raise ValueError(f"run.sensors[id={s.id}].likelihood: shape {np.shape(s.likelihood)}; "
+                             f"expected (K, K) = ({K}, {K})")
+    oids = [o.id for o in run.objects]
+    if len(set(oids)) != len(oids):
+        raise ValueError(f"run.objects: ids {oids}; expected distinct ids")
+    for key, value in run.metadata.items():
+        if not isinstance(key, str) or not isinstance(value, str):
+            raise ValueError(f"run.metadata[{key!r}]: {type(value).__name__} value; expected str keys and values")
+    if "recording_format" in run.metadata:
+        raise ValueError("run.metadata['recording_format']: reserved for the recorder; remove it")
+    return N, K
+
+
+class Recorder:
+    """Write a run to an MCAP file, one call per step.
+
+    ``path``: the final file name (its directory must exist; an existing file is
+    replaced on close). ``run``: the static description (:class:`ssa.records.RunInfo`).
+    ``flush_seconds``: wall time between flushes (chunk written, OS file flushed) [s];
+    0 flushes every step, None only when a chunk reaches ``chunk_size`` bytes.
+    ``compression``: "zstd", "lz4" or "none" (per chunk). ``foxglove``: reserved for
+    Foxglove scene topics, not available yet (must be False).
+
+    Use as a context manager, or call :meth:`close` / :meth:`abort` yourself. Leaving
+    the ``with`` block on an exception keeps the file (status ``interrupted`` for
+    KeyboardInterrupt, ``failed`` otherwise) unless no step was written, in which case
+    the partial file is removed.
+    """
+
+    def __init__(self, path: str | os.PathLike, run: RunInfo, *, flush_seconds: float | None = 2.0,
+                 compression: str = "zstd", chunk_size: int = 1 << 20, foxglove: bool = False):
+        if foxglove:
+            raise ValueError("foxglove: True; Foxglove scene topics are not implemented yet, expected False")
+        if compression not in _COMPRESSION:
+            raise ValueError(f"compression: {compression!r}; expected one of {sorted(_COMPRESSION)}")
+        if flush_seconds is not None and not (flush_seconds >= 0 and np.isfinite(flush_seconds)):
+            raise ValueError(f"flush_seconds: {flush_seconds!r}; expected a finite number >= 0 [s] or None")
+        if not (isinstance(chunk_size, int) and chunk_size > 0):
+            raise ValueError(f"chunk_size: {chunk_size!r}; expected a positive number of bytes")
+        self.path = Path(path)
+        if self.path.is_dir():
+            raise ValueError(f"path: {str(self.path)!r} is a directory; expected a file name")
+        if not self.path.parent.is_dir():
+            raise ValueError(f"path: {str(self.path)!r}: directory {str(self.path.parent)!r} does not exist")
+        self.run = run
+        self._N, self._K = _check_run(run)
+        self._S, self._No = len(run.sensors), len(run.objects)
+        self._sensor_ids = np.array([s.id for s in run.sensors], dtype=np.int64)
+        self._sensor_ids_list = self._sensor_ids.tolist()
+        self._kinds = [s.kind for s in run.sensors]
+        self._epoch_ns = int(run.epoch_ns)
+        self._keyframe_every = int(run.keyframe_every)
+        self._flush_seconds = flush_seconds
+        self.partial_path = partial_path_for(self.path)
+        self._steps_written = 0
+        self._steps_flushed = 0
+        self._last_step: int | None = None
+        self._last_t: float | None = None
+        self._last_log_time = self._epoch_ns
+        self._closed = False
+
+        self._stream = open(self.partial_path, "wb")
+        try:
+            self._writer = Writer(self._stream, chunk_size=chunk_size, compression=_COMPRESSION[compression],
+                                  enable_data_crcs=True)
+            self._writer.start(profile="", library=f"ssa-sim/{__version__} {LIBRARY_IDENTIFIER}")
+            self._writer.add_metadata(METADATA_NAME, {**run.metadata, "recording_format": RECORDING_FORMAT})
+            self._channels = {}
+            for topic, msg_name in TOPICS.items():
+                schema_id = self._writer.register_schema(name=full_name(msg_name), encoding=SchemaEncoding.Protobuf,
+                                                         data=FILE_DESCRIPTOR_SET)
+                self._channels[topic] = self._writer.register_channel(
+                    topic=topic, message_encoding=MessageEncoding.Protobuf, schema_id=schema_id)
+            self._write_static()
+            self._flush()
+        except BaseException:
+            self._stream.close()
+            self.partial_path.unlink(missing_ok=True)
+            raise
+        self._last_flush = time.monotonic()
+
+    # -- static records ------------------------------------------------------------
+
+    def _write_static(self) -> None:
+        run, K = self.run, self._K
+        r_inner = np.asarray(run.r_inner_km, dtype=np.float64)
+        theta_start = np.asarray(run.theta_start_rad, dtype=np.float64)
+        n_rings, n_sectors = _grid_shape(r_inner, theta_start)
+        domain = MESSAGES["Domain"](
+            n_cells=self._N, n_states=K, n_rings=n_rings, n_sectors=n_sectors,
+            r_inner_km=_f8(r_inner), r_outer_km=_f8(run.r_outer_km), theta_start_rad=_f8(theta_start),
+            theta_end_rad=_f8(run.theta_end_rad), prior=_f8(run.prior))
+        config = MESSAGES["Config"](
+            epoch_ns=self._epoch_ns, step_s=float(run.step_s), n_steps=int(run.n_steps),
+            keyframe_every=self._keyframe_every, n_states=K, n_cells=self._N,
+            sensors=[MESSAGES["SensorConfig"](
+                id=int(s.id), kind=s.kind, name=s.name, max_range_km=float(s.max_range_km),
+                max_half_angle_rad=float(s.max_half_angle_rad), comm_range_km=float(s.comm_range_km),
+                comm_half_angle_rad=float(s.comm_half_angle_rad), likelihood=_f8(s.likelihood), policy=s.policy)
+                for s in run.sensors],
+            objects=[MESSAGES["ObjectConfig"](
+                id=int(o.id), label=int(o.label), a_km=float(o.a_km), e=float(o.e), omega_rad=float(o.omega_rad),
+                mean_anomaly_rad=float(o.mean_anomaly_rad)) for o in run.objects])
+        for topic, msg in (("/ssa/domain", domain), ("/ssa/config", config)):
+            self._add(topic, self._epoch_ns, msg.SerializeToString(deterministic=True), 0)
+
+    # -- per step ------------------------------------------------------------------
+
+    def keyframe_due(self, step: int) -> bool:
+        """True if ``step`` needs full belief maps (``rec.beliefs``): step 0 and every ``keyframe_every``."""
+        return step % self._keyframe_every == 0
+
+    @property
+    def steps_written(self) -> int:
+        """Steps passed to :meth:`write_step` so far."""
+        return self._steps_written
+
+    @property
+    def steps_flushed(self) -> int:
+        """Steps known to be in the file (handed to the OS) so far."""
+        return self._steps_flushed
+
+    def write_step(self, rec: StepRecord) -> None:
+        """Append one step to the recording (all its topics, or nothing if ``rec`` is malformed).
+
+        Steps must increase; ``rec.beliefs`` (S, N, K) is required on keyframe steps
+        (:meth:`keyframe_due`) and, if given on another step, written as an extra keyframe.
+        Shapes are checked; values (cells in range, states < K) are the loop's duty.
+        """
+        if self._closed:
+            raise RuntimeError("write_step: the recorder is closed")
+        step, t_s = rec.step, float(rec.t_s)
+        S, No, K = self._S, self._No, self._K
+        if self._last_step is not None and not step > self._last_step:
+            raise ValueError(f"rec.step: {step!r}; expected > the previous step {self._last_step}")
+        if step < 0:
+            raise ValueError(f"rec.step: {step!r}; expected >= 0")
+        if not (t_s >= 0 and math.isfinite(t_s)):
+            raise ValueError(f"rec.t_s: {rec.t_s!r}; expected a finite time >= 0 [s]")
+        if self._last_t is not None and t_s < self._last_t:
+            raise ValueError(f"rec.t_s: {t_s!r}; expected >= the previous step's {self._last_t}")
+        if len(rec.sensors) != S or not np.array_equal(rec.sensor_ids, self._sensor_ids):
+            raise ValueError(f"rec.sensor_ids: {np.asarray(rec.sensor_ids).tolist()} with {len(rec.sensors)} "
+                             f"SensorStep; expected the run's sensors {self._sensor_ids_list} in that order")
+        if rec.sensor_r.shape != (S, 2) or rec.sensor_v.shape != (S, 2):
+            raise ValueError(f"rec.sensor_r/sensor_v: shapes {rec.sensor_r.shape}, {rec.sensor_v.shape}; "
+                             f"expected ({S}, 2)")
+        if (rec.object_r.shape != (No, 2) or rec.object_v.shape != (No, 2) or len(rec.object_ids) != No
+                or len(rec.object_labels) != No or len(rec.object_cells) != No):
+            raise ValueError(f"rec.object_*: {len(rec.object_ids)} objects, object_r {rec.object_r.shape}; "
+                             f"expected the run's {No} objects, positions ({No}, 2)")
+        links = np.asarray(rec.links)
+        if links.ndim != 2 or links.shape[1] != 2:
+            raise ValueError(f"rec.links: shape {links.shape}; expected (P, 2) pairs of sensor ids")
+        for i, ss in enumerate(rec.sensors):
+            m = len(ss.changed_cells)
+            if len(ss.values) != len(ss.observed):
+                raise ValueError(f"rec.sensors[{i}].values: length {len(ss.values)}; expected len(observed) = "
+                                 f"{len(ss.observed)}")
+            if np.shape(ss.changed_probs) != (m, K):
+                raise ValueError(f"rec.sensors[{i}].changed_probs: shape {np.shape(ss.changed_probs)}; expected "
+                                 f"(len(changed_cells), K) = ({m}, {K})")
+            if len(ss.decisions) != len(ss.decided_cells):
+                raise ValueError(f"rec.sensors[{i}].decisions: length {len(ss.decisions)}; expected "
+                                 f"len(decided_cells) = {len(ss.decided_cells)}")
+        mt = rec.metrics
+        for name in ("J", "c_obs", "n_obs_step", "n_obs_total", "n_fused_step", "n_decided", "missed", "false",
+                     "misclassified"):
+            if np.shape(getattr(mt, name)) != (S,):
+                raise ValueError(f"rec.metrics.{name}: shape {np.shape(getattr(mt, name))}; expected ({S},)")
+        keyframe = rec.beliefs is not None
+        if self.keyframe_due(step) and not keyframe:
+            raise ValueError(f"rec.beliefs: None at keyframe step {step}; expected the full maps "
+                             f"({S}, {self._N}, {K})")
+        if keyframe and np.shape(rec.beliefs) != (S, self._N, K):
+            raise ValueError(f"rec.beliefs: shape {np.shape(rec.beliefs)}; expected ({S}, {self._N}, {K})")
+
+        log_time = self._epoch_ns + round(t_s * 1e9)
+        ids = self._sensor_ids_list
+        payloads = [
+            ("/ssa/truth", self._truth(rec, t_s)),
+            ("/ssa/sensors", self._sensors(rec, t_s, ids)),
+            ("/ssa/links", _Links(step=step, t_s=t_s, a=_i4(links[:, 0]), b=_i4(links[:, 1]))
+             .SerializeToString(deterministic=True)),
+            ("/ssa/belief", _Belief(step=step, t_s=t_s, keyframe=keyframe, n_states=K, sensors=[
+                _SensorBelief(id=ids[i], changed_cells=_i4(ss.changed_cells),
+                              changed_probabilities=_f8(ss.changed_probs))
+                for i, ss in enumerate(rec.sensors)]).SerializeToString(deterministic=True)),
+        ]
+        if keyframe:
+            beliefs = np.asarray(rec.beliefs)
+            payloads.append(("/ssa/belief_keyframe", _BeliefKeyframe(
+                step=step, t_s=t_s, n_cells=self._N, n_states=K,
+                sensors=[_SensorMap(id=ids[i], probabilities=_f8(beliefs[i])) for i in range(S)])
+                .SerializeToString(deterministic=True)))
+        payloads.append(("/ssa/decisions", _Decisions(step=step, t_s=t_s, sensors=[
+            _SensorDecisions(id=ids[i], cells=_i4(ss.decided_cells), decisions=_u1(ss.decisions))
+            for i, ss in enumerate(rec.sensors)]).SerializeToString(deterministic=True)))
+        payloads.append(("/ssa/metrics", self._metrics(rec, t_s, ids)))
+
+        for topic, data in payloads:
+            self._add(topic, log_time, data, step)
+        self._steps_written += 1
+        self._last_step, self._last_t, self._last_log_time = step, t_s, log_time
+        if self._flush_seconds is not None:
+            now = time.monotonic()
+            if now - self._last_flush >= self._flush_seconds:
+                self._flush()
+                self._last_flush = now
+
+    def _truth(self, rec: StepRecord, t_s: float) -> bytes:
+        msg = _Truth(step=rec.step, t_s=t_s, earth_angle_rad=float(rec.earth_angle_rad),
+                     shared_cells=int(rec.metrics.shared_cells))
+        add = msg.objects.add
+        for oid, lab, (x, y), (vx, vy), cell in zip(np.asarray(rec.object_ids).tolist(),
+                                                    np.asarray(rec.object_labels).tolist(),
+                                                    rec.object_r.tolist(), rec.object_v.tolist(),
+                                                    np.asarray(rec.object_cells).tolist()):
+            add(id=oid, label=lab, x_km=x, y_km=y, vx_km_s=vx, vy_km_s=vy, cell=cell)
+        return msg.SerializeToString(deterministic=True)
+
+    def _sensors(self, rec: StepRecord, t_s: float, ids: list[int]) -> bytes:
+        msg = _Sensors(step=rec.step, t_s=t_s)
+        add = msg.sensors.add
+        for sid, kind, (x, y), (vx, vy), ss in zip(ids, self._kinds, rec.sensor_r.tolist(), rec.sensor_v.tolist(),
+                                                   rec.sensors):
+            add(id=sid, kind=kind, x_km=x, y_km=y, vx_km_s=vx, vy_km_s=vy, field_of_regard=_i4(ss.field_of_regard),
+                observed=_i4(ss.observed), values=_u1(ss.values))
+        return msg.SerializeToString(deterministic=True)
+
+    def _metrics(self, rec: StepRecord, t_s: float, ids: list[int]) -> bytes:
+        mt = rec.metrics
+        msg = _Metrics(step=rec.step, t_s=t_s, shared_cells=int(mt.shared_cells))
+        add = msg.sensors.add
+        for row in zip(ids, *(np.asarray(a).tolist() for a in (
+                mt.J, mt.c_obs, mt.n_obs_step, mt.n_obs_total, mt.n_fused_step, mt.n_decided, mt.missed, mt.false,
+                mt.misclassified))):
+            add(id=row[0], J=row[1], c_obs=row[2], n_obs_step=row[3], n_obs_total=row[4], n_fused_step=row[5],
+                n_decided=row[6], missed=row[7], false_detections=row[8], misclassified=row[9])
+        return msg.SerializeToString(deterministic=True)
+
+    def _add(self, topic: str, log_time: int, data: bytes, sequence: int) -> None:
+        self._writer.add_message(channel_id=self._channels[topic], log_time=log_time, data=data,
+                                 publish_time=log_time, sequence=sequence)
+
+    def _flush(self) -> None:
+        self._writer.flush()  # finishes the chunk in progress, writes it, flushes the stream
+        self._steps_flushed = self._steps_written
+
+    # -- end of life ---------------------------------------------------------------
+
+    def close(self, *, interrupted: bool = False, outcomes: Iterable[ObjectOutcome] = (),
+              summary: dict | None = None) -> Path:
+        """Finish the file (summary topic, result metadata, index) and rename it to ``path``.
+
+        ``interrupted``: the run stopped early; the file is kept, status "interrupted".
+        ``outcomes``: per-object results for ``/ssa/summary``. ``summary``: a JSON-able
+        dict stored as JSON in the ``ssa-sim-result`` metadata and ``/ssa/summary``.
+        Returns the final path. A second call does nothing.
+        """
+        return self._finish("interrupted" if interrupted else "completed", outcomes, summary)
+
+    def _finish(self, status: str, outcomes: Iterable[ObjectOutcome] = (), summary: dict | None = None,
+                error: str | None = None) -> Path:
+        if self._closed:
+            return self.path
+        try:
+            summary_json = "" if summary is None else json.dumps(summary, sort_keys=True, allow_nan=True)
+        except TypeError as exc:
+            raise ValueError(f"summary: not JSON-serialisable ({exc}); expected a dict of plain values") from exc
+        msg = MESSAGES["Summary"](status=status, steps_written=self._steps_written, summary_json=summary_json)
+        if self._last_step is not None:
+            msg.last_step = self._last_step
+            msg.t_end_s = self._last_t
+        for o in outcomes:
+            item = msg.objects.add(id=int(o.id), label=int(o.label))
+            if o.first_view_s is not None:
+                item.first_view_s = float(o.first_view_s)
+            if o.first_correct_s is not None:
+                item.first_correct_s = float(o.first_correct_s)
+            if o.first_correct_sensor is not None:
+                item.first_correct_sensor = int(o.first_correct_sensor)
+        self._add("/ssa/summary", self._last_log_time, msg.SerializeToString(deterministic=True),
+                  self._last_step or 0)
+        result = {"status": status, "steps_written": str(self._steps_written)}
+        if self._last_step is not None:
+            result["last_step"] = str(self._last_step)
+            result["t_end_s"] = repr(self._last_t)
+        if summary_json:
+            result["summary"] = summary_json
+        if error is not None:
+            result["error"] = error
+        self._writer.add_metadata(RESULT_METADATA_NAME, result)
+        self._writer.finish()
+        self._stream.flush()
+        os.fsync(self._stream.fileno())
+        self._stream.close()
+        os.replace(self.partial_path, self.path)
+        self._closed = True
+        self._steps_flushed = self._steps_written
+        return self.path
+
+    def abort(self) -> None:
+        """Stop without keeping anything: close and remove the partial file."""
+        if self._closed:
+            return
+        self._closed = True
+        self._stream.close()
+        self.partial_path.unlink(missing_ok=True)
+
+    def __enter__(self) -> Recorder:
+        return self
+
+    def __exit__(self, exc_type, exc, tb) -> bool:
+        if self._closed:
+            return False
+        if exc_type is None:
+            self.close()
+        elif self._steps_written == 0:
+            self.abort()
+        elif issubclass(exc_type, KeyboardInterrupt):
+            self.close(interrupted=True)
+        else:
+            self._finish("failed", error=f"{exc_type.__name__}: {exc}")
+        return False
+
+
+# ---------------------------------------------------------------------------------
+# Reading (minimal; the replay library is ssa.replay)
+# ---------------------------------------------------------------------------------
+
+
+class _Prefix(io.RawIOBase):
+    """Read-only view of the first ``limit`` bytes of a binary file."""
+
+    def __init__(self, fh, limit: int):
+        self._fh, self._left = fh, limit
+
+    def readable(self) -> bool:
+        return True
+
+    def readinto(self, buf) -> int:
+        n = min(len(buf), self._left)
+        data = self._fh.read(n)
+        buf[:len(data)] = data
+        self._left -= len(data)
+        return len(data)
+
+
+def _complete_prefix(fh) -> tuple[int, bool]:
+    """(bytes of complete records from the start, whether the file is finished)."""
+    size = os.fstat(fh.fileno()).st_size
+    fh.seek(0)
+    if fh.read(8) != _MAGIC:
+        raise ValueError(f"path: {fh.name!r} is not an MCAP file (bad magic)")
+    pos = 8
+    while pos + 9 <= size:
+        fh.seek(pos)
+        opcode, length = struct.unpack("<BQ", fh.read(9))
+        end = pos + 9 + length
+        if end > size:
+            break
+        if opcode == Opcode.FOOTER:
+            fh.seek(end)
+            if fh.read(8) == _MAGIC:
+                return end + 8, True
+            break
+        pos = end
+    return pos, False
+
+
+def _iter_decoded(path: str | os.PathLike, topics: Iterable[str] | None):
+    topics = None if topics is None else list(topics)
+    with open(path, "rb") as fh:
+        end, _finished = _complete_prefix(fh)
+        fh.seek(0)
+        reader = NonSeekingReader(io.BufferedReader(_Prefix(fh, end)), decoder_factories=[DecoderFactory()])
+        try:
+            yield from reader.iter_decoded_messages(topics=topics, log_time_order=False)
+        except EndOfFile:  # a partial file: everything up to the last complete record was read
+            pass
+
+
+def read_messages(path: str | os.PathLike, topics: Iterable[str] | None = None) -> Iterator[tuple[str, int, object]]:
+    """Yield ``(topic, log_time_ns, decoded protobuf message)`` in file order.
+
+    Uses the plain mcap streaming reader and ``mcap_protobuf``'s decoder. Works on a
+    finished recording and on the partial file of a killed run (up to its last
+    complete record). ``topics``: only these topics (None: all).
+    """
+    for _schema, channel, message, decoded in _iter_decoded(path, topics):
+        yield channel.topic, message.log_time, decoded
+
+
+def read_metadata(path: str | os.PathLike) -> dict[str, dict[str, str]]:
+    """Metadata records by name (``ssa-sim``; ``ssa-sim-result`` once closed)."""
+    out: dict[str, dict[str, str]] = {}
+    with open(path, "rb") as fh:
+        end, _finished = _complete_prefix(fh)
+        fh.seek(0)
+        reader = NonSeekingReader(io.BufferedReader(_Prefix(fh, end)))
+        try:
+            for record in reader.iter_metadata():
+                out[record.name] = dict(record.metadata)
+        except EndOfFile:
+            pass
+    return out
+
+
+def array(msg, field: str) -> np.ndarray:
+    """A packed-array ``bytes`` field of a decoded message as a flat numpy array (its documented dtype)."""
+    key = (type(msg).DESCRIPTOR.name, field)
+    if key not in BYTES_DTYPES:
+        raise ValueError(f"field: {key[0]}.{field} is not a packed-array field; expected one of "
+                         f"{sorted(f'{m}.{f}' for m, f in BYTES_DTYPES)}")
+    return np.frombuffer(getattr(msg, field), dtype=BYTES_DTYPES[key])
+
+
+def rebuild_belief(path: str | os.PathLike, sensor_id: int, step: int) -> np.ndarray:
+    """Sensor ``sensor_id``'s belief map (N, K) after ``step``: last keyframe at or before it + deltas.
+
+    A simple scan of the file (the replay library seeks with the index).
+    """
+    current: np.ndarray | None = None
+    kf_step = -1
+    found = False
+    for topic, _t, msg in read_messages(path, ["/ssa/belief_keyframe", "/ssa/belief"]):
+        if msg.step > step:
+            break
+        entry = next((s for s in msg.sensors if s.id == sensor_id), None)
+        if entry is None:
+            raise ValueError(f"sensor_id: {sensor_id!r} is not in the recording; expected one of "
+                             f"{[s.id for s in msg.sensors]}")
+        if topic == "/ssa/belief_keyframe":
+            current = array(entry, "probabilities").reshape(msg.n_cells, msg.n_states).copy()
+            kf_step = msg.step
+        elif msg.step > kf_step and current is not None:
+            cells = array(entry, "changed_cells")
+            current[cells] = array(entry, "changed_probabilities").reshape(len(cells), msg.n_states)
+        found = found or msg.step == step
+    if current is None:
+        raise ValueError(f"step: {step!r}; the recording has no belief keyframe at or before it")
+    if not found:
+        raise ValueError(f"step: {step!r} is not in the recording")
+    return current
