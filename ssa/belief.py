@@ -94,7 +94,7 @@ def normalise(logp: np.ndarray) -> np.ndarray:
     """
     logp = np.asarray(logp, dtype=np.float64)
     m = logp.max(axis=-1, keepdims=True)
-    with np.errstate(invalid="ignore"):
+    with np.errstate(invalid="ignore", under="ignore"):
         shifted = logp - m  # -inf - -inf -> NaN for impossible rows, as documented
         return shifted - np.log(np.exp(shifted).sum(axis=-1, keepdims=True))
 
@@ -223,13 +223,14 @@ def fused_update_reference(logp: np.ndarray, cells, values, log_likelihood, sens
 
 def probabilities(logp) -> np.ndarray:
     """State probabilities (..., K) from a normalised log belief (..., K)."""
-    return np.exp(np.asarray(logp, dtype=np.float64))
+    with np.errstate(under="ignore"):  # a long-converged state underflows to 0: benign
+        return np.exp(np.asarray(logp, dtype=np.float64))
 
 
 def entropy(logp) -> np.ndarray:
     """Shannon entropy per cell in nats (2.35, 5.16), shape (...,); 0 ln 0 = 0."""
     logp = np.asarray(logp, dtype=np.float64)
-    p = np.exp(logp)
+    p = probabilities(logp)
     # p * logp is 0 where p == 0 (logp = -inf, or underflow): convention 0 ln 0 = 0.
     terms = np.multiply(p, logp, out=np.zeros_like(logp), where=p > 0)
     return -terms.sum(axis=-1)

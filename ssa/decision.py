@@ -212,8 +212,9 @@ def outcome_matrix(likelihood, n_looks: int) -> np.ndarray:
         dtype=np.float64,
     )
     # P(z | j) = coef * prod_y lik[j, y] ** z[y]   (0 ** 0 = 1)
-    powers = np.power(lik[None, :, :], z[:, None, :].astype(np.float64))  # (Z, j, y)
-    return coef[:, None] * np.prod(powers, axis=-1)
+    with np.errstate(under="ignore"):
+        powers = np.power(lik[None, :, :], z[:, None, :].astype(np.float64))  # (Z, j, y)
+        return coef[:, None] * np.prod(powers, axis=-1)
 
 
 def _tables(lik, cst, max_obs):
@@ -244,12 +245,18 @@ def stop_now(prior, cost=None) -> tuple[np.ndarray, np.ndarray]:
         raise ValueError(f"prior must have shape (..., K) with K >= 2; got {pi.shape}")
     _check_rows("prior", pi)
     cst = _check_cost(cost, pi.shape[-1])
-    r = pi @ cst.T
+    with np.errstate(under="ignore"):
+        r = pi @ cst.T
     d = np.argmin(r, axis=-1)
     return np.take_along_axis(r, d[..., None], axis=-1)[..., 0], d.astype(np.int64)
 
 
 def _risk_numpy(pi, lik, cst, c, max_obs):
+    with np.errstate(under="ignore"):  # products of tiny probabilities: benign underflow
+        return _risk_numpy_body(pi, lik, cst, c, max_obs)
+
+
+def _risk_numpy_body(pi, lik, cst, c, max_obs):
     n = pi.shape[0]
     risk = np.empty((n, max_obs + 1))
     r0 = pi @ cst.T  # (n, i)
