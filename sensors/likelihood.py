@@ -16,6 +16,7 @@ diagonal entry is <= 0.5.
 
 from __future__ import annotations
 
+import numbers
 import warnings
 
 import numpy as np
@@ -54,7 +55,7 @@ def validate_likelihood(likelihood, name: str = "likelihood") -> np.ndarray:
     for i, total in enumerate(sums):
         if abs(total - 1.0) > ROW_SUM_TOL:
             raise ValueError(f"{name} row {i} must sum to 1 (P(Y = . | X = {i})), "
-                             f"got sum {total!r} for row {arr[i].tolist()}")
+                             f"got sum {float(total)!r} for row {arr[i].tolist()}")
     diag = np.diag(arr)
     weak = np.flatnonzero(diag <= 0.5)
     if weak.size:
@@ -103,7 +104,7 @@ def likelihood_from_error_model(beta_diag, nu=None) -> np.ndarray:
         if totals[i] <= 0.0 and diag[i] < 1.0:
             raise ValueError(f"nu gives no weight to the states other than {i} "
                              f"(row {i} of the weights is {weights[i].tolist()} off the "
-                             f"diagonal) while beta_diag[{i}] = {diag[i]!r} < 1")
+                             f"diagonal) while beta_diag[{i}] = {float(diag[i])!r} < 1")
     safe = np.where(totals > 0.0, totals, 1.0)
     likelihood = (1.0 - diag)[:, None] * weights / safe[:, None]
     np.fill_diagonal(likelihood, diag)
@@ -118,7 +119,7 @@ def binary_likelihood(beta: float, beta_1: float | None = None) -> np.ndarray:
     """
     b1 = beta if beta_1 is None else beta_1
     for label, value in (("beta", beta), ("beta_1", b1)):
-        if not (np.isscalar(value) and np.isfinite(value) and 0.0 <= value <= 1.0):
+        if isinstance(value, bool) or not isinstance(value, numbers.Real) or not 0.0 <= value <= 1.0:
             raise ValueError(f"{label} must be a probability in [0, 1], got {value!r}")
     return validate_likelihood([[beta, 1.0 - beta], [1.0 - b1, b1]])
 
