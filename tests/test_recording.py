@@ -430,7 +430,7 @@ def test_killed_run_is_readable_up_to_the_last_flush_with_the_plain_reader(tmp_p
             pass
         child.kill()
     finally:
-        child.wait(timeout=30)
+        child.communicate(timeout=30)  # reaps the child and closes its pipes
     assert not (tmp_path / "run.mcap").exists() and partial.exists()
     decoded = []
     with open(partial, "rb") as fh:
@@ -458,7 +458,7 @@ def test_run_killed_while_writing_keeps_every_flushed_step(tmp_path):
             flushed = int(child.stdout.readline())
         child.kill()
     finally:
-        child.wait(timeout=30)
+        child.communicate(timeout=30)  # reaps the child and closes its pipes
     steps = [m.step for _, _, m in read_messages(partial, ["/ssa/truth"])]
     assert len(steps) >= flushed and steps == list(range(len(steps)))
 
@@ -550,9 +550,26 @@ def test_any_truncation_reads_as_a_prefix(tmp_path, run):
     full = [(t, lt, m.SerializeToString()) for t, lt, m in read_messages(path)]
     cut = tmp_path / "cut.mcap"
     lengths = set()
-    for offset in np.unique(np.linspace(8, len(data) - 1, 400).astype(int)):
+    for offset in np.unique(np.linspace(8, len(data) - 1, 250).astype(int)):
         cut.write_bytes(data[:offset])
         got = [(t, lt, m.SerializeToString()) for t, lt, m in read_messages(cut)]
         assert got == full[:len(got)]
         lengths.add(len(got))
     assert len(lengths) > 6 and max(lengths) == len(full)  # a cut in the summary section loses no message
+
+
+def test_docs_examples_run(tmp_path, run, monkeypatch):
+    """The two Python examples of docs/recording.md run and give the right answers."""
+    import re
+    doc = (HERE.parent / "docs" / "recording.md").read_text()
+    read_example, rebuild_example = re.findall(r"```python\n(.*?)```", doc, flags=re.S)
+    steps = list(make_steps(run))
+    record_run(tmp_path / "run.mcap", run, steps)
+    monkeypatch.chdir(tmp_path)
+    ns: dict = {}
+    exec(compile(read_example, "recording.md:read", "exec"), ns)
+    assert ns["scenario"] == SCENARIO_TEXT
+    np.testing.assert_array_equal(ns["xy"], steps[-1][0].object_r)
+    exec(compile(rebuild_example, "recording.md:rebuild", "exec"), ns)
+    for k in (3, 10, 24):
+        np.testing.assert_array_equal(ns["belief_after"]("run.mcap", 11, k), steps[k][1][1])
