@@ -126,12 +126,15 @@ class GridStudyConfig:
     max_obs: int = 4
     revisit: bool = True
     looks_cached: int = 8  # pre-drawn uniforms per cell (common random numbers)
+    backend: str = "numpy"  # ssa.decision backend: one cell per run per call is a small batch
 
     def __post_init__(self):
         _check_pos_int("size", self.size)
         _check_pos_int("steps", self.steps)
         _check_pos_int("max_obs", self.max_obs)
         _check_pos_int("looks_cached", self.looks_cached)
+        if self.backend not in ("numpy", "numba"):
+            raise ValueError(f"backend must be 'numpy' or 'numba'; got {self.backend!r}")
         if not (np.isfinite(self.gamma) and self.gamma >= 0):
             raise ValueError(f"gamma must be finite and >= 0; got {self.gamma!r}")
         lik = validate_likelihood(self.likelihood)
@@ -260,7 +263,7 @@ def _dist2(size: int) -> np.ndarray:
     return (row[:, None] - row[None, :]) ** 2 + (col[:, None] - col[None, :]) ** 2
 
 
-def look_thresholds(prob, likelihood, max_obs: int) -> np.ndarray:
+def look_thresholds(prob, likelihood, max_obs: int, backend: str = "numpy") -> np.ndarray:
     """Largest c_obs at which the sequential rule still looks, per belief (...,).
 
     The rule looks iff min_L r0(L) + L c_obs < r0(0) for some 1 <= L <= max_obs, with r0
@@ -268,7 +271,7 @@ def look_thresholds(prob, likelihood, max_obs: int) -> np.ndarray:
     r0(L)) / L. So ``thresholds > c_obs`` equals ``should_observe(prob, ..., c_obs)``
     (up to rounding at the boundary) for every c_obs, and a belief needs one evaluation.
     """
-    r = sequential_decision(prob, likelihood, 0.0, max_obs=max_obs).risk
+    r = sequential_decision(prob, likelihood, 0.0, max_obs=max_obs, backend=backend).risk
     L = np.arange(1, max_obs + 1)
     return ((r[..., :1] - r[..., 1:]) / L).max(axis=-1)
 
@@ -400,11 +403,14 @@ class _Step:
     def stop(self, lp, looks, c_obs):
         """(stop (n,), decision (n,)) at the looked-at cells after their update."""
         if self.policy.sequential:
-            observe, decision = should_observe(
-                probabilities(lp), self.lik, c_obs, max_obs=self.config.max_obs, return_decision=True
+            res = sequential_decision(
+                probabilities(lp), self.lik, c_obs, max_obs=self.config.max_obs, backend=self.config.backend
             )
-            return ~observe, decision
+            return ~res.observe, res.decision
         return self.fixed.decide(lp, self.lik, looks, 0.0)
+
+    def thresholds(self, lp):
+        return look_thresholds(probabilities(lp), self.lik, self.config.max_obs, self.config.backend)
 
     def open(self, thr_rows, looks_rows, decided_ever_rows, c_obs):
         """Open cells (n, N): those the policy would look at now."""
@@ -448,7 +454,7 @@ def simulate_policy(worlds: StudyWorlds, policy: PolicySpec | str, config: GridS
     lp0 = log_belief(np.asarray(config.prior), 1)
     logp = np.ascontiguousarray(np.broadcast_to(lp0, (R * N, K)))
     H = np.full((R, N), entropy(lp0)[0])
-    thr = np.full((R, N), look_thresholds(probabilities(lp0), st.lik, config.max_obs)[0]) if policy.sequential else None
+    thr = np.full((R, N), st.thresholds(lp0)[0]) if policy.sequential else None
     looks = np.zeros((R, N), dtype=np.int64)
     decided = np.zeros((R, N), dtype=bool)
     ever = np.zeros((R, N), dtype=bool)
@@ -494,7 +500,7 @@ def simulate_policy(worlds: StudyWorlds, policy: PolicySpec | str, config: GridS
         c_obs = st.c_obs(H[a]) if policy.sequential else np.zeros(a.size)
         stop, choice = st.stop(lp, looks[a, c], c_obs)
         if policy.sequential:
-            thr[a, c] = look_thresholds(probabilities(lp), st.lik, config.max_obs)
+            thr[a, c] = st.thresholds(lp)
         decided[a, c] = stop
         decision[a, c] = np.where(stop, choice, -1)
         if not stop.any():
@@ -538,7 +544,7 @@ def simulate_policy_reference(worlds: StudyWorlds, run: int, policy: PolicySpec 
     st = _Step(policy, config)
     loglik = to_log_likelihood(st.lik)
     cdf = np.cumsum(st.lik, axis=1)[:, :-1]
-    cen = cell_centroids(config.size)
+    cen = cell_centroids(config.size).tolist()
     truth = worlds.truth[run]
     logp = log_belief(np.asarray(config.prior), N)
     looks = np.zeros(N, dtype=np.int64)
@@ -568,7 +574,8 @@ def simulate_policy_reference(worlds: StudyWorlds, run: int, policy: PolicySpec 
             return -1
         hmax = max(H[i] for i in cand)
         top = [i for i in cand if H[i] >= hmax - ENTROPY_TIE_TOL]
-        d = {i: float(np.sum((cen[i] - cen[here]) ** 2)) for i in top}
+        hx, hy = cen[here]
+        d = {i: (cen[i][0] - hx) ** 2 + (cen[i][1] - hy) ** 2 for i in top}
         dmin = min(d.values())
         q_d = [i for i in top if d[i] == dmin]
         return q_d[min(int(math.floor(u * len(q_d))), len(q_d) - 1)]
