@@ -42,6 +42,7 @@ from orbits.constants import R_EARTH
 
 __all__ = [
     "LOS_RTOL",
+    "PARALLEL_MIN_PAIRS",
     "look_angle",
     "line_of_sight",
     "in_field_of_regard",
@@ -181,48 +182,86 @@ def _prepare(sensor_pos, points, max_range, max_half_angle, occulting_radius):
             px, py, px * px + py * py)
 
 
-@numba.njit(parallel=True, cache=True)
-def _for_mask_kernel(sx, sy, s2, ux, uy, rmax2, cosh, occ2, px, py, p2, out, counts):
-    """out[i, c] = point c in sensor i's field of regard; counts[i] = row sum."""
-    n_s = sx.size
-    n_c = px.size
-    for i in numba.prange(n_s):
-        six = sx[i]
-        siy = sy[i]
-        si2 = s2[i]
-        uix = ux[i]
-        uiy = uy[i]
-        r2 = rmax2[i]
-        ci = cosh[i]
-        o2 = occ2[i]
-        cnt = 0
-        for c in range(n_c):
-            cx = px[c]
-            cy = py[c]
-            dx = cx - six
-            dy = cy - siy
-            d2 = dx * dx + dy * dy
-            ud = uix * dx + uiy * dy
-            ad = six * dx + siy * dy
-            bd = cx * dx + cy * dy
-            cr = six * cy - siy * cx
-            blocked = (si2 < o2) | (p2[c] < o2) | ((ad < 0.0) & (bd > 0.0) & (cr * cr < o2 * d2))
-            v = (d2 <= r2) & (ud >= ci * np.sqrt(d2)) & (not blocked)
-            out[i, c] = v
-            cnt += v
-        counts[i] = cnt
+@numba.njit(cache=True)
+def _for_row(i, sx, sy, s2, ux, uy, rmax2, cosh, occ2, px, py, p2, out):
+    """Row i of the field-of-regard mask into out[i]; returns its count."""
+    six = sx[i]
+    siy = sy[i]
+    si2 = s2[i]
+    uix = ux[i]
+    uiy = uy[i]
+    r2 = rmax2[i]
+    ci = cosh[i]
+    o2 = occ2[i]
+    row = out[i]
+    cnt = 0
+    for c in range(px.size):
+        cx = px[c]
+        cy = py[c]
+        dx = cx - six
+        dy = cy - siy
+        d2 = dx * dx + dy * dy
+        ud = uix * dx + uiy * dy
+        ad = six * dx + siy * dy
+        bd = cx * dx + cy * dy
+        cr = six * cy - siy * cx
+        blocked = (si2 < o2) | (p2[c] < o2) | ((ad < 0.0) & (bd > 0.0) & (cr * cr < o2 * d2))
+        v = (d2 <= r2) & (ud >= ci * np.sqrt(d2)) & (not blocked)
+        row[c] = v
+        cnt += v
+    return cnt
 
 
 @numba.njit(parallel=True, cache=True)
-def _mask_to_csr_kernel(mask, indptr, indices):
-    """Fill CSR column indices from a boolean mask and its row pointer."""
-    n_s, n_c = mask.shape
-    for i in numba.prange(n_s):
-        k = indptr[i]
-        for c in range(n_c):
-            if mask[i, c]:
-                indices[k] = c
-                k += 1
+def _for_mask_parallel(sx, sy, s2, ux, uy, rmax2, cosh, occ2, px, py, p2, out, counts):
+    """out[i, c] = point c in sensor i's field of regard; counts[i] = row sum (threads over i)."""
+    for i in numba.prange(sx.size):
+        counts[i] = _for_row(i, sx, sy, s2, ux, uy, rmax2, cosh, occ2, px, py, p2, out)
+
+
+@numba.njit(cache=True)
+def _for_mask_serial(sx, sy, s2, ux, uy, rmax2, cosh, occ2, px, py, p2, out, counts):
+    """Single-threaded :func:`_for_mask_parallel` (no thread start-up for small problems)."""
+    for i in range(sx.size):
+        counts[i] = _for_row(i, sx, sy, s2, ux, uy, rmax2, cosh, occ2, px, py, p2, out)
+
+
+@numba.njit(cache=True)
+def _csr_row(i, mask, indptr, indices):
+    k = indptr[i]
+    row = mask[i]
+    for c in range(row.size):
+        if row[c]:
+            indices[k] = c
+            k += 1
+
+
+@numba.njit(parallel=True, cache=True)
+def _mask_to_csr_parallel(mask, indptr, indices):
+    """Fill CSR column indices from a boolean mask and its row pointer (threads over rows)."""
+    for i in numba.prange(mask.shape[0]):
+        _csr_row(i, mask, indptr, indices)
+
+
+@numba.njit(cache=True)
+def _mask_to_csr_serial(mask, indptr, indices):
+    for i in range(mask.shape[0]):
+        _csr_row(i, mask, indptr, indices)
+
+
+PARALLEL_MIN_PAIRS = 100_000
+"""Sensor-point pairs from which the kernels run multi-threaded (results are identical)."""
+
+
+def _for_mask(args, parallel: bool | None = None):
+    """Run the mask kernel on prepared args; returns (mask (S, C), counts (S,))."""
+    n_s, n_c = args[0].size, args[8].size
+    out = np.empty((n_s, n_c), dtype=np.bool_)
+    counts = np.empty(n_s, dtype=np.int64)
+    if parallel is None:
+        parallel = n_s * n_c >= PARALLEL_MIN_PAIRS
+    (_for_mask_parallel if parallel else _for_mask_serial)(*args, out, counts)
+    return out, counts
 
 
 def in_field_of_regard(sensor_pos, points, max_range, max_half_angle,
@@ -237,10 +276,7 @@ def in_field_of_regard(sensor_pos, points, max_range, max_half_angle,
     Numba-parallel over sensors; equals ``in_field_of_regard_reference`` exactly.
     """
     args = _prepare(sensor_pos, points, max_range, max_half_angle, occulting_radius)
-    out = np.empty((args[0].size, args[8].size), dtype=np.bool_)
-    counts = np.empty(args[0].size, dtype=np.int64)
-    _for_mask_kernel(*args, out, counts)
-    return out
+    return _for_mask(args)[0]
 
 
 def in_field_of_regard_reference(sensor_pos, points, max_range, max_half_angle,
@@ -270,14 +306,12 @@ def field_of_regard_csr(sensor_pos, points, max_range, max_half_angle,
     :func:`in_field_of_regard`.
     """
     args = _prepare(sensor_pos, points, max_range, max_half_angle, occulting_radius)
-    n_s, n_c = args[0].size, args[8].size
-    mask = np.empty((n_s, n_c), dtype=np.bool_)
-    counts = np.empty(n_s, dtype=np.int64)
-    _for_mask_kernel(*args, mask, counts)
-    indptr = np.zeros(n_s + 1, dtype=np.int64)
+    parallel = args[0].size * args[8].size >= PARALLEL_MIN_PAIRS
+    mask, counts = _for_mask(args, parallel)
+    indptr = np.zeros(counts.size + 1, dtype=np.int64)
     np.cumsum(counts, out=indptr[1:])
     indices = np.empty(indptr[-1], dtype=np.int64)
-    _mask_to_csr_kernel(mask, indptr, indices)
+    (_mask_to_csr_parallel if parallel else _mask_to_csr_serial)(mask, indptr, indices)
     return indptr, indices
 
 

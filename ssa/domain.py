@@ -33,7 +33,7 @@ import numpy as np
 
 from orbits.constants import R_EARTH, R_GEO
 
-__all__ = ["PolarGrid", "DEFAULT_R_MAX"]
+__all__ = ["PolarGrid", "DEFAULT_R_MAX", "PARALLEL_MIN_POINTS"]
 
 TWO_PI = 2.0 * math.pi
 
@@ -42,34 +42,46 @@ DEFAULT_R_MAX = R_GEO + 2000.0
 SBSS grid (5.4.4) extends "up to an altitude of 43,629 km"; scenarios set their own.)"""
 
 
-@numba.njit(parallel=True, cache=True)
-def _cell_of_kernel(x, y, edges, n_sectors, theta_origin, width, sector_edges, out):
-    """Numba form of ``cell_of_polar(sqrt(x^2 + y^2), atan2(y, x))``; same operations."""
+@numba.njit(cache=True)
+def _cell_of_point(x, y, edges, n_sectors, theta_origin, width, sector_edges):
+    """Cell of one fixed-frame point: ``cell_of_polar(sqrt(x^2 + y^2), atan2(y, x))``."""
     n_r = edges.size - 1
-    r_min = edges[0]
-    r_max = edges[n_r]
+    r = math.sqrt(x * x + y * y)
+    theta = math.atan2(y, x)
+    if not (r >= edges[0] and r < edges[n_r] and math.isfinite(theta)):
+        return -1
+    lo = 0
+    hi = n_r  # invariant: edges[lo] <= r < edges[hi]
+    while hi - lo > 1:
+        mid = (lo + hi) // 2
+        if edges[mid] <= r:
+            lo = mid
+        else:
+            hi = mid
+    phi = (theta - theta_origin) % (2.0 * math.pi)
+    s = min(int(math.floor(phi / width)), n_sectors - 1)
+    if phi < sector_edges[s]:
+        s -= 1
+    if phi >= sector_edges[s + 1]:
+        s += 1
+    s = min(s, n_sectors - 1)
+    return lo * n_sectors + s
+
+
+@numba.njit(parallel=True, cache=True)
+def _cell_of_parallel(x, y, edges, n_sectors, theta_origin, width, sector_edges, out):
     for m in numba.prange(x.size):
-        r = math.sqrt(x[m] * x[m] + y[m] * y[m])
-        theta = math.atan2(y[m], x[m])
-        if not (r >= r_min and r < r_max and math.isfinite(theta)):
-            out[m] = -1
-            continue
-        lo = 0
-        hi = n_r  # invariant: edges[lo] <= r < edges[hi]
-        while hi - lo > 1:
-            mid = (lo + hi) // 2
-            if edges[mid] <= r:
-                lo = mid
-            else:
-                hi = mid
-        phi = (theta - theta_origin) % (2.0 * math.pi)
-        s = min(int(math.floor(phi / width)), n_sectors - 1)
-        if phi < sector_edges[s]:
-            s -= 1
-        if phi >= sector_edges[s + 1]:
-            s += 1
-        s = min(s, n_sectors - 1)
-        out[m] = lo * n_sectors + s
+        out[m] = _cell_of_point(x[m], y[m], edges, n_sectors, theta_origin, width, sector_edges)
+
+
+@numba.njit(cache=True)
+def _cell_of_serial(x, y, edges, n_sectors, theta_origin, width, sector_edges, out):
+    for m in range(x.size):
+        out[m] = _cell_of_point(x[m], y[m], edges, n_sectors, theta_origin, width, sector_edges)
+
+
+PARALLEL_MIN_POINTS = 50_000
+"""Points from which ``cell_of`` runs multi-threaded (results are identical)."""
 
 
 def _readonly(arr: np.ndarray) -> np.ndarray:
@@ -204,7 +216,8 @@ class PolarGrid:
         x = np.ascontiguousarray(p[..., 0]).ravel()
         y = np.ascontiguousarray(p[..., 1]).ravel()
         out = np.empty(x.size, dtype=np.int64)
-        _cell_of_kernel(x, y, self.ring_edges, self.n_sectors, self.theta_origin,
+        kernel = _cell_of_parallel if x.size >= PARALLEL_MIN_POINTS else _cell_of_serial
+        kernel(x, y, self.ring_edges, self.n_sectors, self.theta_origin,
                         self.sector_width, self.sector_edges, out)
         return out.reshape(p.shape[:-1])
 

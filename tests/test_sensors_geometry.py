@@ -13,6 +13,7 @@ from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 
 from orbits.constants import R_EARTH, R_GEO
+from sensors import geometry
 from sensors.geometry import (
     cells_in_field_of_regard,
     field_of_regard_csr,
@@ -278,6 +279,11 @@ def test_numba_kernel_equals_numpy_reference_exactly(radius):
     fast = in_field_of_regard(s, p, rmax, half, occ)
     ref = in_field_of_regard_reference(s, p, rmax, half, occ)
     np.testing.assert_array_equal(fast, ref)
+    args = geometry._prepare(s, p, rmax, half, occ)
+    for parallel in (True, False):  # both thread modes, whatever the size threshold
+        mask, counts = geometry._for_mask(args, parallel)
+        np.testing.assert_array_equal(mask, ref)
+        np.testing.assert_array_equal(counts, ref.sum(axis=1))
     assert 0.05 < fast.mean() < 0.95
     assert not fast[0].any() and not fast[:, 5].any()
 
@@ -292,6 +298,12 @@ def test_csr_and_index_lists_match_the_mask():
     indptr, indices = field_of_regard_csr(*args)
     assert indptr.dtype == np.int64 and indices.dtype == np.int64
     lists = cells_in_field_of_regard(*args)
+    big = (np.repeat(s, 60, axis=0), p, np.repeat(args[2], 60), np.repeat(args[3], 60))
+    assert big[0].shape[0] * p.shape[0] >= geometry.PARALLEL_MIN_PAIRS  # the threaded path
+    b_ptr, b_ind = field_of_regard_csr(*big)
+    b_mask = in_field_of_regard_reference(*big)
+    np.testing.assert_array_equal(np.diff(b_ptr), b_mask.sum(axis=1))
+    np.testing.assert_array_equal(b_ind, np.nonzero(b_mask)[1])
     assert len(lists) == 9 and lists[2].size == 0
     for i in range(9):
         np.testing.assert_array_equal(indices[indptr[i]:indptr[i + 1]], np.flatnonzero(mask[i]))
