@@ -1,8 +1,11 @@
 """Recording cost: ``Recorder.write_step`` per step, and file size, for two run sizes.
 
-Records are synthetic but sized like a run: each sensor's field of regard holds N/4
-cells, it observes N/20 of them, its belief changes in N/10 cells and it has decided
-N/2; full maps every 100 steps (the scenario default). The figure is the wall time of
+Records are synthetic but shaped like a run: each sensor's field of regard is a block
+of N/4 consecutive cells (fixed for ground sensors, sliding for the space sensor), it
+observes N/20 of them, its belief changes in N/10 cells of its field of regard, and its
+decided set grows to N/2 cells with decisions that do not change once made; full maps
+every 100 steps (the scenario default). Probabilities and positions are random, so the
+file sizes are upper bounds. The figure is the wall time of
 ``write_step`` per step, chunk compression (zstd) and the 2 s flushes included,
 averaged over a few hundred steps. Baseline: JSON-encoding the same record (lists of
 numbers), the naive recorder. Goal (issue 4): a recorded run costs <= 1.5x the
@@ -50,18 +53,22 @@ def _records(run: RunInfo, n: int, seed: int = 0) -> list[StepRecord]:
     S, No, N, K = len(run.sensors), len(run.objects), len(run.r_inner_km), run.n_states
     ids = np.arange(S)
     maps = np.broadcast_to(run.prior, (S, N, K)).copy()
+    start = rng.integers(0, N, S)
+    order = [rng.permutation(N) for _ in range(S)]
+    final = rng.integers(0, K, (S, N))
     out = []
     for k in range(n):
         sensors = []
         for s in range(S):
-            fov = np.sort(rng.choice(N, N // 4, replace=False))
-            obs = fov[: max(1, N // 20)]
-            changed = np.sort(rng.choice(N, N // 10, replace=False))
+            fov = (start[s] + (k if s == 0 else 0) + np.arange(N // 4)) % N
+            obs = np.sort(rng.choice(fov, max(1, N // 20), replace=False))
+            changed = np.sort(rng.choice(fov, N // 10, replace=False))
             maps[s, changed] = rng.dirichlet(np.ones(K), len(changed))
-            decided = np.sort(rng.choice(N, N // 2, replace=False))
-            sensors.append(SensorStep(field_of_regard=fov, observed=obs, values=rng.integers(0, K, len(obs)),
-                                      changed_cells=changed, changed_probs=maps[s, changed],
-                                      decided_cells=decided, decisions=rng.integers(0, K, len(decided))))
+            decided = np.sort(order[s][: (N // 2) * (k + 1) // n])
+            sensors.append(SensorStep(field_of_regard=np.sort(fov), observed=obs,
+                                      values=rng.integers(0, K, len(obs)), changed_cells=changed,
+                                      changed_probs=maps[s, changed], decided_cells=decided,
+                                      decisions=final[s, decided]))
         metrics = StepMetrics(J=rng.uniform(size=S), c_obs=rng.uniform(size=S), n_obs_step=np.full(S, N // 20),
                               n_obs_total=np.full(S, k * (N // 20)), n_fused_step=np.full(S, N // 10),
                               n_decided=np.full(S, N // 2), missed=np.zeros(S, int), false=np.zeros(S, int),
@@ -106,16 +113,18 @@ def _case(label: str, shape: tuple[int, int, int, int], n: int, goal_us: float |
             best = min(best, (time.perf_counter() - t0) / n)
             rec.close()
         size = os.path.getsize(path)
-    t0 = time.perf_counter()
-    for r in recs:
-        _json_encode(r)
-    t_json = (time.perf_counter() - t0) / n
+    t_json = float("inf")
+    for _ in range(3):
+        t0 = time.perf_counter()
+        for r in recs:
+            _json_encode(r)
+        t_json = min(t_json, (time.perf_counter() - t0) / n)
     N = n_rings * n_sectors
     name = f"write_step {label} (N={N}, S={S}, objects={No})"
     results = [Result(name, best * 1e6, "us/step", baseline=t_json * 1e6, baseline_name="JSON-encode the record",
                       goal=f"<= {goal_us:.0f} us/step" if goal_us else "",
                       met=None if goal_us is None else best * 1e6 <= goal_us,
-                      note=f"averaged over {n} steps incl. zstd chunks and 2 s flushes")]
+                      note=f"best of 3 runs of {n} steps, incl. zstd chunks and 2 s flushes")]
     results.append(Result(f"file size, 2 days at 10 s, {label}", size / n * TWO_DAYS_STEPS / 1e6, "MB",
                           note=f"extrapolated from {size / n / 1e3:.1f} kB/step (keyframe every {KEYFRAME_EVERY})"))
     return results

@@ -179,7 +179,11 @@ class Recorder:
         self._last_log_time = self._epoch_ns
         self._closed = False
 
-        self._stream = open(self.partial_path, "wb")
+        try:
+            self._stream = open(self.partial_path, "xb")
+        except FileExistsError:
+            raise ValueError(f"path: {str(self.path)!r}: another recording to it is open in this process "
+                             f"({str(self.partial_path)!r} exists; remove it if it is stale)") from None
         try:
             self._writer = Writer(self._stream, chunk_size=chunk_size, compression=_COMPRESSION[compression],
                                   enable_data_crcs=True)

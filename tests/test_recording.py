@@ -341,6 +341,9 @@ def test_written_under_partial_name_then_renamed(tmp_path, run):
     for r, _ in make_steps(run, n_steps=3):
         rec.write_step(r)
         assert not path.exists() and rec.partial_path.exists()
+    with pytest.raises(ValueError, match="another recording"):
+        Recorder(path, run)
+    assert rec.partial_path.exists()  # the refused second recorder left the first one alone
     rec.close()
     assert path.exists() and not rec.partial_path.exists()
     assert sorted(os.listdir(tmp_path)) == ["r.mcap"]
