@@ -1,0 +1,146 @@
+"""Fused Kepler-solve + state kernels for a population of planar orbits (numba).
+
+One loop per call, parallel over orbits (and blocks of times), SIMD-vectorised: the
+Kepler solve of ``orbits.kepler.kepler_core`` and the perifocal-to-inertial state are
+computed in registers, with no temporaries. Outputs are component-major buffers
+(2, N) or (2, N, T) so that the stores are contiguous (interleaved (N, 2) stores keep
+LLVM from vectorising); callers hand out (N, 2) / (N, T, 2) views of them.
+
+Per-orbit inputs (1-D float64, length N): M0 mean anomaly at t0 [rad], n mean motion
+[rad/s], a [km], e, beta = sqrt(1 - e^2), vc = sqrt(mu/a) [km/s], cw/sw = cos/sin of
+the argument of perigee. Elements whose Kepler check fails are flagged and re-done by
+:func:`fix_states` with the safeguarded solver.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from ._fastmath import reduce_angle
+from .kepler import _PI, kepler_core, kepler_safeguarded
+
+BLOCK = 256
+"""Times per work item in :func:`propagate_times` (parallel over orbits x blocks)."""
+
+_JIT_INLINE = dict(inline="always", error_model="numpy", fastmath=False)
+_JIT_KERNEL = dict(parallel=True, error_model="numpy", fastmath=False, cache=True)
+
+
+@numba.njit(**_JIT_INLINE)
+def _state_from_sc(a, e, beta, vc, cw, sw, s, c):
+    """Inertial (x, y, vx, vy) from sin E, cos E; perifocal frame rotated by omega."""
+    xp = a * (c - e)
+    yp = a * beta * s
+    k = vc / (1.0 - e * c)
+    vxp = -k * s
+    vyp = k * beta * c
+    return cw * xp - sw * yp, sw * xp + cw * yp, cw * vxp - sw * vyp, sw * vxp + cw * vyp
+
+
+@numba.njit(**_JIT_INLINE)
+def _state_at(M, a, e, beta, vc, cw, sw, check_tol):
+    mr, _ = reduce_angle(M)
+    am = min(abs(mr), _PI)
+    _, s, c, ok = kepler_core(am, e, check_tol)
+    s = -s if mr < 0.0 else s
+    x, y, vx, vy = _state_from_sc(a, e, beta, vc, cw, sw, s, c)
+    return x, y, vx, vy, ok
+
+
+@numba.njit(**_JIT_KERNEL)
+def propagate_one(M0, n, a, e, beta, vc, cw, sw, dt, r, v, bad, check_tol):
+    """All N orbits to one time offset dt = t - t0 [s]; r, v: (2, N); bad: (N,) bool."""
+    for i in numba.prange(M0.shape[0]):
+        x, y, vx, vy, ok = _state_at(M0[i] + n[i] * dt, a[i], e[i], beta[i], vc[i], cw[i], sw[i], check_tol)
+        r[0, i] = x
+        r[1, i] = y
+        v[0, i] = vx
+        v[1, i] = vy
+        bad[i] = not ok
+
+
+@numba.njit(error_model="numpy", fastmath=False, cache=True)
+def _orbit_block(M0, n, a, e, beta, vc, cw, sw, dt, j0, j1, rx, ry, vx, vy, bad, check_tol):
+    """One orbit, times j0..j1-1, into 1-D rows. A separate (not inlined) function:
+    LLVM vectorises this loop, but not the same loop nested inside a prange body."""
+    for j in range(j0, j1):
+        x, y, u, w, ok = _state_at(M0 + n * dt[j], a, e, beta, vc, cw, sw, check_tol)
+        rx[j] = x
+        ry[j] = y
+        vx[j] = u
+        vy[j] = w
+        bad[j] = not ok
+
+
+@numba.njit(**_JIT_KERNEL)
+def propagate_times(M0, n, a, e, beta, vc, cw, sw, dt, r, v, bad, check_tol):
+    """All N orbits to T time offsets dt (T,) [s]; r, v: (2, N, T); bad: (N, T) bool.
+
+    Work items are (orbit, block of ``BLOCK`` times), so both N >> T and T >> N use
+    every core; the loop over times is vectorised.
+    """
+    N = M0.shape[0]
+    T = dt.shape[0]
+    nblk = (T + BLOCK - 1) // BLOCK
+    for item in numba.prange(N * nblk):
+        i = item // nblk
+        j0 = (item - i * nblk) * BLOCK
+        j1 = min(T, j0 + BLOCK)
+        _orbit_block(
+            M0[i], n[i], a[i], e[i], beta[i], vc[i], cw[i], sw[i], dt, j0, j1,
+            r[0, i], r[1, i], v[0, i], v[1, i], bad[i], check_tol,
+        )
+
+
+@numba.njit(parallel=True, error_model="numpy", fastmath=False, cache=True)
+def fix_states(M0, n, a, e, beta, vc, cw, sw, dt, r, v, ii, jj):
+    """Redo flagged (orbit ii[k], time jj[k]) entries with the safeguarded solver.
+
+    r, v are (2, N, T) buffers and dt (T,); for the one-time case pass (2, N, 1)
+    views, dt of shape (1,) and jj = 0.
+    """
+    for k in numba.prange(ii.shape[0]):
+        i = ii[k]
+        j = jj[k]
+        mr, _ = reduce_angle(M0[i] + n[i] * dt[j])
+        E = kepler_safeguarded(min(abs(mr), _PI), e[i])
+        s = math.sin(E)
+        c = math.cos(E)
+        s = -s if mr < 0.0 else s
+        x, y, vx, vy = _state_from_sc(a[i], e[i], beta[i], vc[i], cw[i], sw[i], s, c)
+        r[0, i, j] = x
+        r[1, i, j] = y
+        v[0, i, j] = vx
+        v[1, i, j] = vy
+
+
+def propagate(params, dt, check_tol):
+    """Run the kernels; params = (M0, n, a, e, beta, vc, cw, sw) 1-D float64 arrays.
+
+    dt: float or 1-D array of time offsets [s]. Returns r, v as (N, 2) for a float dt and
+    (N, T, 2) for an array, as views of component-major buffers (not C-contiguous).
+    """
+    N = params[0].shape[0]
+    if np.ndim(dt) == 0:
+        r = np.empty((2, N))
+        v = np.empty((2, N))
+        bad = np.empty(N, dtype=np.bool_)
+        propagate_one(*params, float(dt), r, v, bad, check_tol)
+        if bad.any():
+            ii = np.flatnonzero(bad)
+            fix_states(*params, np.array([float(dt)]), r[:, :, None], v[:, :, None], ii, np.zeros_like(ii))
+        return r.T, v.T
+    dt = np.ascontiguousarray(dt, dtype=float)
+    T = dt.shape[0]
+    r = np.empty((2, N, T))
+    v = np.empty((2, N, T))
+    bad = np.empty((N, T), dtype=np.bool_)
+    if N and T:
+        propagate_times(*params, dt, r, v, bad, check_tol)
+        if bad.any():
+            ii, jj = np.nonzero(bad)
+            fix_states(*params, dt, r, v, ii, jj)
+    return np.moveaxis(r, 0, -1), np.moveaxis(v, 0, -1)

@@ -1,0 +1,231 @@
+"""Kepler's equation ``E - e sin E = M`` for elliptic orbits (0 <= e < 1).
+
+Two solvers, tested to agree to 1e-12 rad (``tests/test_orbits_kepler.py``):
+
+``solve_kepler``
+    numba kernel, parallel over elements and SIMD-vectorised. Markley's (1995) cubic
+    starter (absolute error <= 4.4e-4 rad, relative <= 3e-4 for all e < 1, M in
+    [0, pi]), then two Halley steps on the residual evaluated without cancellation
+    (``x - sin x`` by series when E < 0.25, so e -> 1, M -> 0 keeps full relative
+    precision). The size of the second step is checked: an element whose last step
+    is larger than ``1e-9 * E`` (never seen in the tests, but possible in principle,
+    and always the case for NaN input) is re-solved by a safeguarded Newton-bisection
+    iteration that cannot fail to converge. Nothing is left unchecked.
+``solve_kepler_reference``
+    plain numpy: Newton's method from a starter to the right of the root, where the
+    residual is convex on [0, pi], so the iteration decreases monotonically onto the
+    root (Danby); iterates until the step is below 4 ulp.
+
+Both reduce M to [-pi, pi) internally, solve for |M| and use E(-M) = -E(M), then add
+back the whole revolutions: the returned E satisfies |E - M| <= e and
+E(M + 2 pi k) = E(M) + 2 pi k. Rows with e outside [0, 1) or non-finite input give NaN.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from ._fastmath import TWO_PI_HI, TWO_PI_LO, cbrt, reduce_angle, sincos, x_minus_sin
+from ._units import strip
+
+__all__ = ["solve_kepler", "solve_kepler_reference", "kepler_residual"]
+
+_PI = math.pi
+_PI2 = math.pi * math.pi
+_INV_PI2_M6 = 1.0 / (_PI2 - 6.0)
+_SMALL_E = 0.25  # below this E, x - sin x is taken from its series
+CHECK_TOL = 1e-9
+"""Relative size of the last Halley step above which the safeguarded solver re-solves."""
+
+_JIT_INLINE = dict(inline="always", error_model="numpy", fastmath=False)
+_JIT_KERNEL = dict(parallel=True, error_model="numpy", fastmath=False, cache=True)
+
+
+@numba.njit(**_JIT_INLINE)
+def residual(E, s, e, am):
+    """E - e sin E - am for E in about [0, pi], given s = sin E, without cancellation."""
+    small = x_minus_sin(E) + (1.0 - e) * s - am
+    large = E - e * s - am
+    return small if E < _SMALL_E else large
+
+
+@numba.njit(**_JIT_INLINE)
+def markley_starter(am, e):
+    """Markley (1995) eqs. 5-15: E for 0 <= am <= pi, 0 <= e < 1, rel. error <= 3e-4."""
+    ome = 1.0 - e
+    alpha = (3.0 * _PI2 + 1.6 * _PI * (_PI - am) / (1.0 + e)) * _INV_PI2_M6
+    d = 3.0 * ome + alpha * e
+    q = 2.0 * alpha * d * ome - am * am
+    r = 3.0 * alpha * d * (d - 1.0 + e) * am + am * am * am
+    x = abs(r) + math.sqrt(q * q * q + r * r)
+    w = cbrt(max(x * x, 1e-300))
+    den = max(w * w + w * q + q * q, 1e-300)
+    return (2.0 * r * w + am * den) / (den * d)
+
+
+@numba.njit(**_JIT_INLINE)
+def kepler_core(am, e, check_tol):
+    """Solve E - e sin E = am for 0 <= am <= pi, 0 <= e < 1.
+
+    Returns (E, sin E, cos E, ok); ok is False when the last Halley step exceeded
+    ``check_tol * E`` (or on NaN), in which case the caller must re-solve with
+    :func:`kepler_safeguarded`. Branch-free, so loops over it vectorise.
+    """
+    E = markley_starter(am, e)
+    s, c = sincos(E)
+    f0 = residual(E, s, e, am)
+    f1 = 1.0 - e * c
+    f2 = e * s
+    E = E - f0 * f1 / (f1 * f1 - 0.5 * f0 * f2)
+    s, c = sincos(E)
+    f0 = residual(E, s, e, am)
+    f1 = 1.0 - e * c
+    f2 = e * s
+    delta = -f0 * f1 / (f1 * f1 - 0.5 * f0 * f2)
+    ok = abs(delta) <= check_tol * E
+    E = E + delta
+    # sin/cos at the corrected E to first order (|delta| <= 1e-9 E: error < 1e-18)
+    s2 = s + c * delta
+    c2 = c - s * delta
+    return E, s2, c2, ok
+
+
+@numba.njit(error_model="numpy", fastmath=False)
+def kepler_safeguarded(am, e):
+    """Robust scalar solver for 0 <= am <= pi, 0 <= e < 1 (NaN otherwise).
+
+    Newton's method kept inside the bracket [am, min(am + e, pi)], which holds the root
+    since f(am) = -e sin am <= 0 <= f(am + e); a step that would leave the bracket
+    is replaced by bisection, so convergence is guaranteed (at worst linear, 2**-200).
+    """
+    if not (am >= 0.0 and am <= _PI and e >= 0.0 and e < 1.0):
+        return math.nan
+    if am == 0.0:
+        return 0.0
+    lo = am
+    hi = min(am + e, _PI)
+    x = min(max(markley_starter(am, e), lo), hi)
+    for _ in range(200):
+        s = math.sin(x)
+        f = residual(x, s, e, am)
+        if f == 0.0:
+            return x
+        if f > 0.0:
+            hi = x
+        else:
+            lo = x
+        xn = x - f / (1.0 - e * math.cos(x))
+        if not (xn > lo and xn < hi):
+            xn = 0.5 * (lo + hi)
+        if abs(xn - x) <= 2.2e-16 * xn or hi - lo <= 4.4e-16 * hi:
+            return xn
+        x = xn
+    return x
+
+
+@numba.njit(**_JIT_KERNEL)
+def _solve_kernel(M, e, out, bad, check_tol):
+    for i in numba.prange(M.shape[0]):
+        ei = e[i]
+        mr, k = reduce_angle(M[i])
+        am = min(abs(mr), _PI)
+        E, s, c, ok = kepler_core(am, ei, check_tol)
+        E = -E if mr < 0.0 else E
+        valid = (ei >= 0.0) & (ei < 1.0)
+        out[i] = (E + k * TWO_PI_HI) + k * TWO_PI_LO if valid else math.nan
+        bad[i] = valid & (not ok)
+
+
+@numba.njit(parallel=True, error_model="numpy", fastmath=False, cache=True)
+def _fix_kernel(M, e, out, idx):
+    for j in numba.prange(idx.shape[0]):
+        i = idx[j]
+        mr, k = reduce_angle(M[i])
+        E = kepler_safeguarded(min(abs(mr), _PI), e[i])
+        E = -E if mr < 0.0 else E
+        out[i] = (E + k * TWO_PI_HI) + k * TWO_PI_LO
+
+
+def _as_flat_pair(M, e):
+    M = strip(M, "rad", "M")
+    e = strip(e, "", "e")
+    try:
+        Mb, eb = np.broadcast_arrays(M, e)
+    except ValueError:
+        raise ValueError(f"M (shape {M.shape}) and e (shape {e.shape}) do not broadcast") from None
+    shape = Mb.shape
+    return np.ascontiguousarray(Mb).reshape(-1), np.ascontiguousarray(eb).reshape(-1), shape
+
+
+def _shaped(out, shape):
+    out = out.reshape(shape)
+    return out[()] if out.ndim == 0 else out
+
+
+def solve_kepler(M, e, *, check_tol: float = CHECK_TOL):
+    """Eccentric anomaly E [rad] solving E - e sin E = M, for 0 <= e < 1.
+
+    M [rad] (float, array or astropy angle) and e broadcast together; the result has
+    the broadcast shape (a numpy scalar for scalar input). Accuracy: |E - E_true|
+    below 1e-14 rad (1e-12 guaranteed, tested against mpmath), for every e < 1 and
+    M including M -> 0. E is in M's revolution (E - M in [-e, e]). Rows with e outside
+    [0, 1) or non-finite values give NaN (no exception). ``check_tol`` is the size of
+    the last Halley step, relative to E, above which a row is re-solved by the
+    safeguarded iteration (exposed for testing; 0 or negative re-solves every row).
+    """
+    Mf, ef, shape = _as_flat_pair(M, e)
+    out = np.empty(Mf.shape[0])
+    bad = np.empty(Mf.shape[0], dtype=np.bool_)
+    _solve_kernel(Mf, ef, out, bad, float(check_tol))
+    if bad.any():
+        _fix_kernel(Mf, ef, out, np.flatnonzero(bad))
+    return _shaped(out, shape)
+
+
+def kepler_residual(E, e, M):
+    """E - e sin E - M evaluated without cancellation near E = 0 (numpy, any shapes)."""
+    E, e, M = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (E, e, M)))
+    s = np.sin(E)
+    small = np.abs(E) < _SMALL_E
+    z = E * E
+    series = E * z * (
+        1 / 6 - z * (1 / 120 - z * (1 / 5040 - z * (1 / 362880 - z * (1 / 39916800 - z / 6227020800))))
+    )
+    return np.where(small, series + (1.0 - e) * s, E - e * s) - M
+
+
+def solve_kepler_reference(M, e, *, max_iter: int = 200):
+    """Plain-numpy Kepler solver (reference for :func:`solve_kepler`; same contract).
+
+    Newton from E0 = min(|M| + e, pi, (6|M|/0.95)**(1/3) when that is <= 1), a point
+    where the residual is >= 0; the residual is increasing and convex on [0, pi], so
+    the iterates decrease monotonically to the root. Only the unconverged elements are
+    iterated. Stops when the step is below 4 ulp of E.
+    """
+    Mf, ef, shape = _as_flat_pair(M, e)
+    valid = np.isfinite(Mf) & (ef >= 0.0) & (ef < 1.0)
+    Ms = np.where(valid, Mf, 0.0)
+    es = np.where(valid, ef, 0.0)
+    k = np.floor(Ms / (2.0 * np.pi) + 0.5)
+    mr = (Ms - k * TWO_PI_HI) - k * TWO_PI_LO
+    am = np.minimum(np.abs(mr), np.pi)
+    E = np.minimum(am + es, np.pi)
+    cubic = np.cbrt(am * (6.0 / 0.95))
+    E = np.where((cubic <= 1.0) & (cubic < E), cubic, E)
+    idx = np.flatnonzero(am > 0.0)
+    E[am == 0.0] = 0.0
+    for _ in range(max_iter):
+        if idx.size == 0:
+            break
+        Ei, ei, ami = E[idx], es[idx], am[idx]
+        f = kepler_residual(Ei, ei, ami)
+        step = f / (1.0 - ei * np.cos(Ei))
+        Ei = Ei - step
+        E[idx] = Ei
+        idx = idx[np.abs(step) > 8.9e-16 * Ei]
+    E = np.where(mr < 0.0, -E, E)
+    E = (E + k * TWO_PI_HI) + k * TWO_PI_LO
+    return _shaped(np.where(valid, E, np.nan), shape)
