@@ -115,7 +115,9 @@ class GridStudyConfig:
     size: cells per side (N = size**2 unit cells); prior (K,); likelihood (K, K),
     ``likelihood[i, j] = P(Y = j | X = i)``; gamma: weight of c_obs = gamma J; steps:
     step budget (one look per step); max_obs: look-ahead of the sequential rule;
-    revisit: whether decided cells can reopen under the sequential rule.
+    revisit: whether decided cells can reopen under the sequential rule; looks_cached:
+    looks per cell with a pre-drawn uniform (later looks use a per-run overflow stream);
+    backend: ``ssa.decision`` backend (numpy: faster for the R-cell batches used here).
     """
 
     size: int = 20
