@@ -3,7 +3,8 @@
 numba lowers ``math.sin``/``math.cos``/``np.cbrt`` to calls into libm, which stop LLVM
 from vectorising a loop. The functions here are plain arithmetic with selects, so a
 ``prange`` loop that uses them compiles to AVX2/AVX-512 code. They are tested against
-numpy in ``tests/test_orbits_fastmath.py`` (``sincos`` within 1 ulp on [-2pi, 2pi],
+numpy in ``tests/test_orbits_fastmath.py`` (``sincos`` within 1 ulp on [-2pi, 2pi], or
+1e-25 absolute next to the zeros of sin and cos,
 ``cbrt`` within 1e-15 relative on [1e-55, 1e55]).
 
 All functions are ``numba.njit(inline="always")`` scalar helpers: float64 in, float64 out.
@@ -44,7 +45,8 @@ _C6 = -1.13596475577881948265e-11
 
 @numba.njit(**_JIT)
 def sincos(x):
-    """(sin x, cos x) for |x| <= ~2pi, within 1 ulp (accuracy degrades slowly beyond).
+    """(sin x, cos x) for |x| <= ~2pi, within 1 ulp or 1e-25 absolute (next to the zeros,
+    where pi/2 is known to 86 bits only); accuracy degrades slowly for larger |x|.
 
     Reduction x = k pi/2 + y with |y| <= pi/4 (Cody-Waite, two-part pi/2), fdlibm
     kernels on y, then the quadrant is chosen with selects (no branches).

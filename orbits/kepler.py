@@ -130,11 +130,12 @@ def kepler_safeguarded(am, e):
 def _solve_kernel(M, e, out, bad, check_tol):
     for i in numba.prange(M.shape[0]):
         ei = e[i]
-        mr, k = reduce_angle(M[i])
+        Mi = M[i]
+        mr, k = reduce_angle(Mi)
         am = min(abs(mr), _PI)
         E, s, c, ok = kepler_core(am, ei, check_tol)
         E = -E if mr < 0.0 else E
-        valid = (ei >= 0.0) & (ei < 1.0)
+        valid = (ei >= 0.0) & (ei < 1.0) & (abs(Mi) < math.inf)
         out[i] = (E + k * TWO_PI_HI) + k * TWO_PI_LO if valid else math.nan
         bad[i] = valid & (not ok)
 
@@ -186,15 +187,19 @@ def solve_kepler(M, e, *, check_tol: float = CHECK_TOL):
 
 
 def kepler_residual(E, e, M):
-    """E - e sin E - M evaluated without cancellation near E = 0 (numpy, any shapes)."""
+    """E - e sin E - M evaluated without cancellation near E = 0 (numpy, any shapes).
+
+    Underflow of the series terms for tiny E is expected and not reported.
+    """
     E, e, M = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (E, e, M)))
-    s = np.sin(E)
-    small = np.abs(E) < _SMALL_E
-    z = E * E
-    series = E * z * (
-        1 / 6 - z * (1 / 120 - z * (1 / 5040 - z * (1 / 362880 - z * (1 / 39916800 - z / 6227020800))))
-    )
-    return np.where(small, series + (1.0 - e) * s, E - e * s) - M
+    with np.errstate(under="ignore"):
+        s = np.sin(E)
+        small = np.abs(E) < _SMALL_E
+        z = E * E
+        series = E * z * (
+            1 / 6 - z * (1 / 120 - z * (1 / 5040 - z * (1 / 362880 - z * (1 / 39916800 - z / 6227020800))))
+        )
+        return np.where(small, series + (1.0 - e) * s, E - e * s) - M
 
 
 def solve_kepler_reference(M, e, *, max_iter: int = 200):
@@ -206,26 +211,27 @@ def solve_kepler_reference(M, e, *, max_iter: int = 200):
     iterated. Stops when the step is below 4 ulp of E.
     """
     Mf, ef, shape = _as_flat_pair(M, e)
-    valid = np.isfinite(Mf) & (ef >= 0.0) & (ef < 1.0)
-    Ms = np.where(valid, Mf, 0.0)
-    es = np.where(valid, ef, 0.0)
-    k = np.floor(Ms / (2.0 * np.pi) + 0.5)
-    mr = (Ms - k * TWO_PI_HI) - k * TWO_PI_LO
-    am = np.minimum(np.abs(mr), np.pi)
-    E = np.minimum(am + es, np.pi)
-    cubic = np.cbrt(am * (6.0 / 0.95))
-    E = np.where((cubic <= 1.0) & (cubic < E), cubic, E)
-    idx = np.flatnonzero(am > 0.0)
-    E[am == 0.0] = 0.0
-    for _ in range(max_iter):
-        if idx.size == 0:
-            break
-        Ei, ei, ami = E[idx], es[idx], am[idx]
-        f = kepler_residual(Ei, ei, ami)
-        step = f / (1.0 - ei * np.cos(Ei))
-        Ei = Ei - step
-        E[idx] = Ei
-        idx = idx[np.abs(step) > 8.9e-16 * Ei]
-    E = np.where(mr < 0.0, -E, E)
-    E = (E + k * TWO_PI_HI) + k * TWO_PI_LO
-    return _shaped(np.where(valid, E, np.nan), shape)
+    with np.errstate(under="ignore"):  # tiny M, e: harmless underflow
+        valid = np.isfinite(Mf) & (ef >= 0.0) & (ef < 1.0)
+        Ms = np.where(valid, Mf, 0.0)
+        es = np.where(valid, ef, 0.0)
+        k = np.floor(Ms / (2.0 * np.pi) + 0.5)
+        mr = (Ms - k * TWO_PI_HI) - k * TWO_PI_LO
+        am = np.minimum(np.abs(mr), np.pi)
+        E = np.minimum(am + es, np.pi)
+        cubic = np.cbrt(am * (6.0 / 0.95))
+        E = np.where((cubic <= 1.0) & (cubic < E), cubic, E)
+        idx = np.flatnonzero(am > 0.0)
+        E[am == 0.0] = 0.0
+        for _ in range(max_iter):
+            if idx.size == 0:
+                break
+            Ei, ei, ami = E[idx], es[idx], am[idx]
+            f = kepler_residual(Ei, ei, ami)
+            step = f / (1.0 - ei * np.cos(Ei))
+            Ei = Ei - step
+            E[idx] = Ei
+            idx = idx[np.abs(step) > 8.9e-16 * Ei]
+        E = np.where(mr < 0.0, -E, E)
+        E = (E + k * TWO_PI_HI) + k * TWO_PI_LO
+        return _shaped(np.where(valid, E, np.nan), shape)
