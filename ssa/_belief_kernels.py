@@ -5,6 +5,12 @@ atomics: the parallel scatter partitions the *cells* into one contiguous range p
 thread and every thread scans all observations, applying only those that fall in its
 range, in observation order. So each cell is written by exactly one thread and the
 additions happen in the same order as ``np.add.at`` (bit-identical sums).
+
+Renormalisation (subtracting each touched row's logsumexp) works on blocks of
+touched cells copied to contiguous scratch arrays, with branch-free ``exp`` and
+``log`` (:func:`exp_neg`, :func:`log_small`, both within 2 ulp of libm on their
+ranges, tested) so that the loops vectorise; libm's scalar exp/log would cost about
+four times as much per cell.
 """
 
 from __future__ import annotations
@@ -16,6 +22,107 @@ from numba import njit, prange
 # Below this ratio of observations to cells, sorting the touched cells beats a
 # full-map marker scan.
 _SERIAL_RATIO = 1.0 / 8.0
+_BLOCK = 256
+# exp(-40) < 2**-57: a term this small cannot change a sum that already holds the
+# row's maximum term exp(0) = 1, so it counts as 0 (also keeps exp_neg in range).
+_NEGLIGIBLE = -40.0
+# log_small covers [1, 12): the row sums of K <= 11 states.
+MAX_K_FAST_LOG = 11
+
+_LN2_HI = 6.93147180369123816490e-01
+_LN2_LO = 1.90821492927058770002e-10
+_INV_LN2 = 1.44269504088896338700e00
+# Only fused multiply-add contraction (no other fast-math licence: NaN/inf semantics
+# and operation order are kept); it speeds the polynomials up by about 1.5x.
+_CONTRACT = {"contract"}
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def exp_neg(d):
+    """exp(d) for -40 <= d <= 0, branch-free (vectorisable); exp(0) = 1 exactly.
+
+    d = k ln2 + r with |r| <= ln2 / 2 (Cody-Waite split of ln2), exp(r) by its Taylor
+    polynomial to degree 13, 2**k (k >= -58) as an exact product of powers of two.
+    """
+    k = np.floor(d * _INV_LN2 + 0.5)
+    r = (d - k * _LN2_HI) - k * _LN2_LO
+    p = 1.6059043836821613e-10
+    p = p * r + 2.08767569878681e-09
+    p = p * r + 2.505210838544172e-08
+    p = p * r + 2.755731922398589e-07
+    p = p * r + 2.7557319223985893e-06
+    p = p * r + 2.48015873015873e-05
+    p = p * r + 0.0001984126984126984
+    p = p * r + 0.001388888888888889
+    p = p * r + 0.008333333333333333
+    p = p * r + 0.041666666666666664
+    p = p * r + 0.16666666666666666
+    p = p * r + 0.5
+    p = p * r + 1.0
+    p = p * r + 1.0
+    t = -k
+    f = 1.0
+    f = f * (2.3283064365386963e-10 if t >= 32.0 else 1.0)
+    t = t - (32.0 if t >= 32.0 else 0.0)
+    f = f * (1.52587890625e-05 if t >= 16.0 else 1.0)
+    t = t - (16.0 if t >= 16.0 else 0.0)
+    f = f * (0.00390625 if t >= 8.0 else 1.0)
+    t = t - (8.0 if t >= 8.0 else 0.0)
+    f = f * (0.0625 if t >= 4.0 else 1.0)
+    t = t - (4.0 if t >= 4.0 else 0.0)
+    f = f * (0.25 if t >= 2.0 else 1.0)
+    t = t - (2.0 if t >= 2.0 else 0.0)
+    f = f * (0.5 if t >= 1.0 else 1.0)
+    return p * f
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def log_small(a):
+    """ln(a) for 1 <= a < 12, branch-free (vectorisable); ln(1) = 0 exactly.
+
+    a = 2**e m with m in [0.75, 1.5); ln m = 2 atanh(s), s = (m-1)/(m+1), |s| <= 0.2,
+    by its odd series to s**25.
+    """
+    e = 0.0
+    m = a
+    big = m >= 6.0
+    m = m * (0.125 if big else 1.0)
+    e = e + (3.0 if big else 0.0)
+    big = m >= 3.0
+    m = m * (0.25 if big else 1.0)
+    e = e + (2.0 if big else 0.0)
+    big = m >= 1.5
+    m = m * (0.5 if big else 1.0)
+    e = e + (1.0 if big else 0.0)
+    s = (m - 1.0) / (m + 1.0)
+    z = s * s
+    p = 1.0 / 25.0
+    p = p * z + 1.0 / 23.0
+    p = p * z + 1.0 / 21.0
+    p = p * z + 1.0 / 19.0
+    p = p * z + 1.0 / 17.0
+    p = p * z + 1.0 / 15.0
+    p = p * z + 1.0 / 13.0
+    p = p * z + 1.0 / 11.0
+    p = p * z + 1.0 / 9.0
+    p = p * z + 1.0 / 7.0
+    p = p * z + 1.0 / 5.0
+    p = p * z + 1.0 / 3.0
+    return e * _LN2_HI + (2.0 * s + (2.0 * s * z * p + e * _LN2_LO))
+
+
+@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+def apply_exp_neg(x, out):
+    """out[i] = exp_neg(x[i]) (for tests)."""
+    for i in range(x.size):
+        out[i] = exp_neg(x[i])
+
+
+@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+def apply_log_small(x, out):
+    """out[i] = log_small(x[i]) (for tests)."""
+    for i in range(x.size):
+        out[i] = log_small(x[i])
 
 
 @njit(cache=True)
@@ -34,38 +141,58 @@ def first_out_of_range(cells, n, values, k, sensor, s):
     return -1
 
 
-# exp(-40) < 2**-57: a term this small cannot change a sum that already holds the
-# row's maximum term exp(0) = 1, so it is skipped (saves exp calls, and avoids the slow
-# subnormal range of exp for long-converged cells).
-_NEGLIGIBLE = -40.0
+@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+def _renormalise(logp, touched, lo, hi, d, mx, acc):
+    """Subtract the logsumexp of rows touched[lo:hi] in place; return #rows all -inf.
 
-
-@njit(cache=True, inline="always")
-def _renormalise_row(logp, c):
-    """Subtract the logsumexp of row c in place; return 1 if the row was all -inf."""
+    Scratch: d (K, _BLOCK), mx (_BLOCK,), acc (_BLOCK,). Rows with every entry -inf
+    (no state left) become NaN.
+    """
     k = logp.shape[1]
-    mx = logp[c, 0]
-    for j in range(1, k):
-        if logp[c, j] > mx:
-            mx = logp[c, j]
-    if mx == -np.inf:
+    n_bad = 0
+    for b0 in range(lo, hi, _BLOCK):
+        w = min(hi, b0 + _BLOCK) - b0
+        for q in range(w):  # gather + row maximum
+            c = touched[b0 + q]
+            m = logp[c, 0]
+            for j in range(1, k):
+                v = logp[c, j]
+                m = v if v > m else m
+            mx[q] = m
         for j in range(k):
-            logp[c, j] = np.nan
-        return 1
-    acc = 0.0
-    for j in range(k):
-        d = logp[c, j] - mx
-        if d == 0.0:
-            acc += 1.0
-        elif d > _NEGLIGIBLE:
-            acc += np.exp(d)
-    lacc = np.log(acc)
-    for j in range(k):
-        logp[c, j] = (logp[c, j] - mx) - lacc
-    return 0
+            for q in range(w):
+                c = touched[b0 + q]
+                d[j, q] = logp[c, j] - mx[q]
+        for q in range(w):
+            acc[q] = 0.0
+        for j in range(k):  # vectorised: sum of exp over the row
+            for q in range(w):
+                x = d[j, q]
+                keep = x > _NEGLIGIBLE  # False for NaN (all -inf row) and -inf
+                e = exp_neg(x if keep else 0.0)
+                acc[q] += e if keep else 0.0
+        if k <= MAX_K_FAST_LOG:
+            for q in range(w):
+                a = acc[q]
+                good = a >= 1.0  # the max term contributes exactly 1
+                acc[q] = log_small(a if good else 1.0) if good else np.nan
+        else:
+            for q in range(w):
+                acc[q] = np.log(acc[q]) if acc[q] >= 1.0 else np.nan
+        for q in range(w):
+            c = touched[b0 + q]
+            la = acc[q]
+            if la != la:  # NaN: the row had no finite entry
+                n_bad += 1
+                for j in range(k):
+                    logp[c, j] = np.nan
+            else:
+                for j in range(k):
+                    logp[c, j] = d[j, q] - la
+    return n_bad
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _serial(logp, cells, values, ll, sensor):
     k = logp.shape[1]
     for m in range(cells.size):
@@ -75,23 +202,24 @@ def _serial(logp, cells, values, ll, sensor):
         for j in range(k):
             logp[c, j] += ll[s, j, y]
     touched = np.unique(cells).astype(np.int64)
-    n_bad = 0
-    for i in range(touched.size):
-        n_bad += _renormalise_row(logp, touched[i])
+    d = np.empty((k, _BLOCK))
+    mx = np.empty(_BLOCK)
+    acc = np.empty(_BLOCK)
+    n_bad = _renormalise(logp, touched, 0, touched.size, d, mx, acc)
     return touched, n_bad
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True, parallel=True, error_model="numpy")
 def _parallel(logp, cells, values, ll, sensor, n_parts):
     """Range-partitioned scatter + renormalise; returns (touched, n_impossible)."""
     n, k = logp.shape
     n_obs = cells.size
     mark = np.zeros(n, dtype=np.uint8)
     counts = np.zeros(n_parts, dtype=np.int64)
-    bad = np.zeros(n_parts, dtype=np.int64)
     for t in prange(n_parts):
         lo = t * n // n_parts
         hi = (t + 1) * n // n_parts
+        cnt = 0
         for m in range(n_obs):
             c = cells[m]
             if c >= lo and c < hi:
@@ -99,19 +227,14 @@ def _parallel(logp, cells, values, ll, sensor, n_parts):
                 y = values[m]
                 for j in range(k):
                     logp[c, j] += ll[s, j, y]
+                cnt += 1 - mark[c]
                 mark[c] = 1
-        cnt = 0
-        nb = 0
-        for c in range(lo, hi):
-            if mark[c]:
-                cnt += 1
-                nb += _renormalise_row(logp, c)
         counts[t] = cnt
-        bad[t] = nb
     offsets = np.zeros(n_parts + 1, dtype=np.int64)
     for t in range(n_parts):
         offsets[t + 1] = offsets[t] + counts[t]
     touched = np.empty(offsets[n_parts], dtype=np.int64)
+    bad = np.zeros(n_parts, dtype=np.int64)
     for t in prange(n_parts):
         lo = t * n // n_parts
         hi = (t + 1) * n // n_parts
@@ -120,13 +243,35 @@ def _parallel(logp, cells, values, ll, sensor, n_parts):
             if mark[c]:
                 touched[i] = c
                 i += 1
+        d = np.empty((k, _BLOCK))
+        mx = np.empty(_BLOCK)
+        acc = np.empty(_BLOCK)
+        bad[t] = _renormalise(logp, touched, offsets[t], offsets[t + 1], d, mx, acc)
     return touched, bad.sum()
+
+
+# Fewer observations than this run on one thread: waking the pool costs ~10 us when
+# idle and milliseconds when the cores are busy (the barrier waits for a descheduled
+# worker), more than the work.
+PARALLEL_MIN_OBS = 1 << 16
+
+
+def single_threaded(kernel, *args):
+    """Call a numba ``parallel=True`` kernel on the calling thread only."""
+    prev = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        return kernel(*args)
+    finally:
+        numba.set_num_threads(prev)
 
 
 def fused_update(logp, cells, values, ll, sensor):
     """Apply validated observations in place; return (sorted unique touched cells, n_impossible)."""
     n = logp.shape[0]
+    if cells.size < _SERIAL_RATIO * n:
+        return _serial(logp, cells, values, ll, sensor)  # sort the few touched cells
     n_threads = numba.get_num_threads()
-    if cells.size < _SERIAL_RATIO * n or n_threads == 1:
-        return _serial(logp, cells, values, ll, sensor)
+    if cells.size < PARALLEL_MIN_OBS or n_threads == 1:
+        return single_threaded(_parallel, logp, cells, values, ll, sensor, 1)
     return _parallel(logp, cells, values, ll, sensor, n_threads)

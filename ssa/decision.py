@@ -25,6 +25,7 @@ import numpy as np
 from scipy.optimize import brentq
 
 from ssa import _decision_kernels as _kernels
+from ssa._belief_kernels import single_threaded
 
 __all__ = [
     "SequentialDecision",
@@ -45,6 +46,9 @@ __all__ = [
 
 _PROB_TOL = 1e-9
 _CHUNK = 1 << 15  # cells per block of the numpy reference
+# Fewer cells than this are evaluated on the calling thread only (a parallel launch
+# costs more than the work there, and far more when the cores are busy).
+PARALLEL_MIN_CELLS = 1 << 14
 
 
 class SequentialDecision(NamedTuple):
@@ -159,16 +163,25 @@ def _run(pi, batch, lik, cst, c, c_step, max_obs, settle):
     if k in (2, 3):
         kernel = _kernels.risk_table_k3 if k == 3 else _kernels.risk_table_k2
         bad = np.empty((n + _kernels._BLOCK - 1) // _kernels._BLOCK, dtype=np.int64)
-        kernel(pi, cst, mc, offsets, c, c_step, _PROB_TOL, settle, risk, decision, observe, bad)
+        args = (pi, cst, mc, offsets, c, c_step, _PROB_TOL, settle, risk, decision, observe, bad)
+        if n < PARALLEL_MIN_CELLS:
+            single_threaded(kernel, *args)
+        else:
+            kernel(*args)
         if n and bad.max() >= 0:
             raise _bad_prior(pi, int(bad[bad >= 0].min()), batch)
     else:
         _check_rows("prior", pi)
         c_full = np.ascontiguousarray(np.broadcast_to(c, (n,))) if c_step == 0 else c
-        if settle:
-            _kernels.observe_only(pi, cst, mc, offsets, c_full, observe, decision)
+        kernel, args = (
+            (_kernels.observe_only, (pi, cst, mc, offsets, c_full, observe, decision))
+            if settle
+            else (_kernels.risk_table, (pi, cst, mc, offsets, c_full, risk, decision, observe))
+        )
+        if n < PARALLEL_MIN_CELLS:
+            single_threaded(kernel, *args)
         else:
-            _kernels.risk_table(pi, cst, mc, offsets, c_full, risk, decision, observe)
+            kernel(*args)
     return risk, observe, decision
 
 
@@ -217,8 +230,29 @@ def outcome_matrix(likelihood, n_looks: int) -> np.ndarray:
         return coef[:, None] * np.prod(powers, axis=-1)
 
 
+_TABLE_CACHE: dict = {}
+_TABLE_CACHE_SIZE = 32
+
+
 def _tables(lik, cst, max_obs):
-    """mc (Z_total, K, K) and offsets (max_obs + 1,) for the kernels."""
+    """mc (Z_total, K, K) and offsets (max_obs + 1,) for the kernels (read-only, cached).
+
+    The tables depend only on (likelihood, cost, max_obs); a small cache keyed by their
+    bytes spares the ~0.1 ms rebuild when a simulation asks about a few cells per call.
+    """
+    key = (lik.tobytes(), cst.tobytes(), lik.shape[0], max_obs)
+    hit = _TABLE_CACHE.get(key)
+    if hit is None:
+        hit = _build_tables(lik, cst, max_obs)
+        for arr in hit:
+            arr.setflags(write=False)
+        if len(_TABLE_CACHE) >= _TABLE_CACHE_SIZE:
+            _TABLE_CACHE.pop(next(iter(_TABLE_CACHE)))
+        _TABLE_CACHE[key] = hit
+    return hit
+
+
+def _build_tables(lik, cst, max_obs):
     k = lik.shape[0]
     blocks = [outcome_matrix(lik, L) for L in range(1, max_obs + 1)]
     offsets = np.zeros(max_obs + 1, dtype=np.int64)
@@ -308,7 +342,7 @@ def sequential_decision(prior, likelihood, c_obs, *, cost=None, max_obs: int = 4
         decision = np.empty(pi.shape[0], dtype=np.int64)
         mc, offsets = _tables(lik, cst, max_obs)
         c_full = np.ascontiguousarray(np.broadcast_to(c, pi.shape[:1]))
-        _kernels.risk_table(pi, cst, mc, offsets, c_full, risk, decision, observe)
+        single_threaded(_kernels.risk_table, pi, cst, mc, offsets, c_full, risk, decision, observe)
     else:
         risk, observe, decision = _run(pi, batch, lik, cst, c, c_step, max_obs, settle=False)
     return SequentialDecision(

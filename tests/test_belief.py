@@ -382,3 +382,22 @@ def test_j_between_zero_and_one(seed, k, n, conc):
     assert 0.0 <= jw <= 1.0
     h = entropy(logp)
     assert np.all(h >= -1e-15) and np.all(h <= math.log(k) + 1e-12)
+
+
+# ---------------------------------------------------------------------------
+# the kernels' branch-free exp and log
+
+
+def test_fast_exp_and_log_within_2_ulp():
+    x = np.concatenate([np.linspace(-40.0, 0.0, 200_001), -np.logspace(-300, 1.6, 20_000), [0.0, -40.0]])
+    out = np.empty_like(x)
+    _belief_kernels.apply_exp_neg(x, out)
+    ref = np.exp(x)
+    assert np.all(np.abs(out - ref) <= 2 * np.spacing(ref))
+    assert out[-2] == 1.0
+    a = np.concatenate([np.linspace(1.0, 12.0, 200_001)[:-1], 1.0 + np.logspace(-17, 0, 20_000), [1.0, 1.5, 3.0, 6.0]])
+    out = np.empty_like(a)
+    _belief_kernels.apply_log_small(a, out)
+    ref = np.log(a)
+    assert np.all(np.abs(out - ref) <= 2 * np.spacing(np.maximum(ref, 1e-300)))
+    assert out[-4] == 0.0
