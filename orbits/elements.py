@@ -23,7 +23,7 @@ import numpy as np
 from ._fastmath import TWO_PI_HI, TWO_PI_LO
 from ._units import strip
 from .constants import MU_EARTH
-from .kepler import solve_kepler
+from .kepler import kepler_residual, solve_kepler
 
 __all__ = [
     "E_CIRCULAR",
@@ -104,10 +104,15 @@ def eccentric_to_true(E, e):
 
 
 def eccentric_to_mean(E, e):
-    """Mean anomaly M = E - e sin E [rad] (Kepler's equation)."""
+    """Mean anomaly M = E - e sin E [rad] (Kepler's equation), same revolution as E.
+
+    Evaluated on the reduced angle with the cancellation-free residual, so M keeps full
+    relative precision for e -> 1, E -> 0.
+    """
     E = strip(E, "rad", "E")
     e = strip(e, "", "e")
-    return _scalar_or_array(E - e * np.sin(E))
+    r, k = _split_revolution(E)
+    return _scalar_or_array(_join_revolution(kepler_residual(r, e, 0.0), k))
 
 
 def mean_to_eccentric(M, e):
