@@ -1,5 +1,8 @@
 """Sensor geometry and domain lookups: fields of regard, link graph, cell_of.
 
+Every figure is the best of 10 rounds (fast path and baseline alike): on a shared machine
+the best round is the one least disturbed by other processes.
+
 Geometry: the cells of a fine polar grid (centroids, Earth-fixed) watched by 3/4 ground
 sensors on the surface (Psi = 80 deg, 40,000 km) and 1/4 space sensors between LEO and GEO
 (Psi = pi, 30,000 km), Earth occlusion on. Baselines are the plain-numpy references
@@ -56,7 +59,7 @@ def run(quick: bool) -> list[Result]:
     a, b = fast_csr(), ref_csr()
     assert np.array_equal(a[0], b[0]) and np.array_equal(a[1], b[1])
     density = a[0][-1] / (64 * n_c)
-    t_fast, t_ref = best_time(fast_csr), best_time(ref_csr, repeat=3)
+    t_fast, t_ref = best_time(fast_csr, repeat=10), best_time(ref_csr, repeat=10)
     results.append(Result(
         f"field of regard index sets, {n_c:.0e} cells x 64 sensors", t_fast * 1e3, "ms",
         baseline=t_ref * 1e3, baseline_name="numpy reference mask + np.nonzero",
@@ -65,7 +68,7 @@ def run(quick: bool) -> list[Result]:
 
     fast_mask = lambda: in_field_of_regard(pos, cells, max_range, half, R_EARTH)  # noqa: E731
     ref_mask = lambda: in_field_of_regard_reference(pos, cells, max_range, half, R_EARTH)  # noqa: E731
-    t_fast, t_ref = best_time(fast_mask), best_time(ref_mask, repeat=3)
+    t_fast, t_ref = best_time(fast_mask, repeat=10), best_time(ref_mask, repeat=10)
     results.append(Result(
         f"field of regard bool mask, {n_c:.0e} cells x 64 sensors", t_fast * 1e3, "ms",
         baseline=t_ref * 1e3, baseline_name="numpy reference (S, C) broadcast"))
@@ -73,15 +76,15 @@ def run(quick: bool) -> list[Result]:
     rng = np.random.default_rng(1)
     n_p = 100_000 if quick else 1_000_000
     points = rng.uniform(-1.05 * grid.r_max, 1.05 * grid.r_max, (n_p, 2))
-    t_fast = best_time(lambda: grid.cell_of(points))
-    t_ref = best_time(lambda: grid.cell_of_reference(points), repeat=3)
+    t_fast = best_time(lambda: grid.cell_of(points), repeat=10)
+    t_ref = best_time(lambda: grid.cell_of_reference(points), repeat=10)
     results.append(Result(
         f"PolarGrid.cell_of, {n_p:.0e} points ({grid.n_cells} cells)", t_fast * 1e3, "ms",
         baseline=t_ref * 1e3, baseline_name="cell_of_reference (numpy)",
         note="numba parallel; ring by bisection over non-uniform edges"))
 
     _, spos, srange, shalf = _scene(64, 1, 1, seed=2)
-    t_fast = best_time(lambda: link_graph(spos, srange, shalf, R_EARTH))
+    t_fast = best_time(lambda: link_graph(spos, srange, shalf, R_EARTH), repeat=10)
 
     def ref_links():
         reach = in_field_of_regard_reference(spos, spos, srange, shalf, R_EARTH)
@@ -90,7 +93,7 @@ def run(quick: bool) -> list[Result]:
         return links
 
     assert np.array_equal(ref_links(), link_graph(spos, srange, shalf, R_EARTH))
-    t_ref = best_time(ref_links)
+    t_ref = best_time(ref_links, repeat=10)
     results.append(Result(
         "link graph, 64 sensors", t_fast * 1e6, "us",
         baseline=t_ref * 1e6, baseline_name="numpy reference"))

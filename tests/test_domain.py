@@ -43,7 +43,7 @@ def test_numbering_and_per_cell_bounds():
     assert g.cell_of(xy(8000.0, 0.5 + TWO_PI / 8 + 0.01)) == 1
 
 
-def test_outside_is_minus_one():
+def test_outside_is_minus_one(fp_raise):
     g = PolarGrid.uniform(4, 6)
     assert g.r_min == R_EARTH and g.r_max == DEFAULT_R_MAX and DEFAULT_R_MAX > R_GEO
     r = np.array([0.0, R_EARTH - 1e-6, g.r_max, g.r_max + 1.0, np.nan, np.inf])
@@ -145,7 +145,7 @@ def test_points_map_to_a_cell_containing_them(edges, n_sectors, theta_start, u, 
     assert abs(off) <= g.sector_width / 2 + 1e-9
 
 
-def test_numba_lookup_equals_reference():
+def test_numba_lookup_equals_reference(fp_raise):
     g = PolarGrid([R_EARTH, 7000.0, 9000.0, 20_000.0, 42_164.0, 45_000.0], 24, theta_start=2.5)
     rng = np.random.default_rng(1)
     p = rng.uniform(-46_000, 46_000, (20_000, 2))

@@ -231,15 +231,16 @@ def test_field_of_regard_full_sphere_includes_nadir_and_self():
     np.testing.assert_array_equal(in_field_of_regard(s, pts, 1e5, 0.0), [[False, True, True]])
 
 
-@settings(max_examples=60, deadline=None)
-@given(
+FOR_CASES = dict(
     geometry=st.lists(st.tuples(st.floats(R_EARTH, 50_000), st.floats(-4, 4)), min_size=1, max_size=4),
     points=st.lists(st.tuples(st.floats(0, 60_000), st.floats(-4, 4)), min_size=1, max_size=25),
     ranges=st.lists(st.floats(1_000, 80_000), min_size=4, max_size=4),
     halves=st.lists(st.floats(0, math.pi), min_size=4, max_size=4),
     occlusion=st.booleans(),
 )
-def test_field_of_regard_matches_scalar_brute_force(geometry, points, ranges, halves, occlusion):
+
+
+def check_field_of_regard_against_brute_force(geometry, points, ranges, halves, occlusion):
     s = np.array([polar(r, t) for r, t in geometry])
     p = np.array([polar(r, t) for r, t in points])
     n = len(s)
@@ -259,8 +260,14 @@ def test_field_of_regard_matches_scalar_brute_force(geometry, points, ranges, ha
             assert got[i, c] == brute_in_for(s[i], p[c], rmax[i], half[i], radius), (i, c)
 
 
+test_field_of_regard_matches_scalar_brute_force = settings(max_examples=60, deadline=None)(
+    given(**FOR_CASES)(check_field_of_regard_against_brute_force))
+test_field_of_regard_matches_scalar_brute_force_sweep = pytest.mark.slow(
+    settings(max_examples=3000, deadline=None)(given(**FOR_CASES)(check_field_of_regard_against_brute_force)))
+
+
 @pytest.mark.parametrize("radius", [R_EARTH, None, "per-sensor"])
-def test_numba_kernel_equals_numpy_reference_exactly(radius):
+def test_numba_kernel_equals_numpy_reference_exactly(radius, fp_raise):
     rng = np.random.default_rng(7)
     s_n, c_n = 37, 3001
     r_s = np.where(rng.random(s_n) < 0.5, R_EARTH, rng.uniform(R_EARTH, 50_000, s_n))
