@@ -142,7 +142,7 @@ def first_out_of_range(cells, n, values, k, sensor, s):
 
 
 @njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
-def _renormalise(logp, touched, lo, hi, d, mx, acc):
+def _renormalise_generic(logp, touched, lo, hi, d, mx, acc):
     """Subtract the logsumexp of rows touched[lo:hi] in place; return #rows all -inf.
 
     Scratch: d (K, _BLOCK), mx (_BLOCK,), acc (_BLOCK,). Rows with every entry -inf
@@ -192,15 +192,122 @@ def _renormalise(logp, touched, lo, hi, d, mx, acc):
     return n_bad
 
 
+@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+def _renormalise_k3(logp, touched, lo, hi, d, mx, acc):
+    """K = 3 case of :func:`_renormalise_generic`: exp of the two non-maximal entries only."""
+    n_bad = 0
+    for b0 in range(lo, hi, _BLOCK):
+        w = min(hi, b0 + _BLOCK) - b0
+        for q in range(w):
+            c = touched[b0 + q]
+            d[0, q] = logp[c, 0]
+            d[1, q] = logp[c, 1]
+            d[2, q] = logp[c, 2]
+        for q in range(w):  # vectorised from here to the scatter
+            x0 = d[0, q]
+            x1 = d[1, q]
+            x2 = d[2, q]
+            m01 = x1 if x1 > x0 else x0
+            m = x2 if x2 > m01 else m01
+            arg = 2 if x2 > m01 else (1 if x1 > x0 else 0)
+            y0 = x0 - m
+            y1 = x1 - m
+            y2 = x2 - m
+            d[0, q] = y0
+            d[1, q] = y1
+            d[2, q] = y2
+            o1 = y0 if arg != 0 else y1  # the two entries other than the maximum
+            o2 = y2 if arg != 2 else y1
+            k1 = o1 > _NEGLIGIBLE  # False for NaN (all -inf row) and -inf
+            k2 = o2 > _NEGLIGIBLE
+            e1 = exp_neg(o1 if k1 else 0.0)
+            e2 = exp_neg(o2 if k2 else 0.0)
+            a = 1.0 + (e1 if k1 else 0.0) + (e2 if k2 else 0.0)
+            good = m > -np.inf  # False for an all -inf row
+            mx[q] = log_small(a) if good else np.nan
+        for q in range(w):
+            la = mx[q]
+            d[0, q] = d[0, q] - la
+            d[1, q] = d[1, q] - la
+            d[2, q] = d[2, q] - la
+        for q in range(w):
+            c = touched[b0 + q]
+            logp[c, 0] = d[0, q]
+            logp[c, 1] = d[1, q]
+            logp[c, 2] = d[2, q]
+            n_bad += mx[q] != mx[q]
+    return n_bad
+
+
+@njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+def _renormalise_k2(logp, touched, lo, hi, d, mx, acc):
+    """K = 2 case of :func:`_renormalise_generic`: one exp per row."""
+    n_bad = 0
+    for b0 in range(lo, hi, _BLOCK):
+        w = min(hi, b0 + _BLOCK) - b0
+        for q in range(w):
+            c = touched[b0 + q]
+            d[0, q] = logp[c, 0]
+            d[1, q] = logp[c, 1]
+        for q in range(w):
+            x0 = d[0, q]
+            x1 = d[1, q]
+            m = x1 if x1 > x0 else x0
+            y0 = x0 - m
+            y1 = x1 - m
+            d[0, q] = y0
+            d[1, q] = y1
+            o = y0 if x1 > x0 else y1
+            k1 = o > _NEGLIGIBLE
+            e = exp_neg(o if k1 else 0.0)
+            a = 1.0 + (e if k1 else 0.0)
+            good = m > -np.inf
+            mx[q] = log_small(a) if good else np.nan
+        for q in range(w):
+            c = touched[b0 + q]
+            la = mx[q]
+            logp[c, 0] = d[0, q] - la
+            logp[c, 1] = d[1, q] - la
+            n_bad += la != la
+    return n_bad
+
+
+@njit(cache=True)
+def _renormalise(logp, touched, lo, hi, d, mx, acc):
+    """Subtract the logsumexp of rows touched[lo:hi] in place; return #rows all -inf.
+
+    Scratch: d (K, _BLOCK), mx (_BLOCK,), acc (_BLOCK,). Rows with every entry -inf
+    (no state left) become NaN; a state at -inf stays at -inf.
+    """
+    k = logp.shape[1]
+    if k == 3:
+        return _renormalise_k3(logp, touched, lo, hi, d, mx, acc)
+    if k == 2:
+        return _renormalise_k2(logp, touched, lo, hi, d, mx, acc)
+    return _renormalise_generic(logp, touched, lo, hi, d, mx, acc)
+
+
+@njit(cache=True, inline="always")
+def _add_row(logp, c, ll, s, y):
+    """logp[c, :] += ll[s, :, y] (unrolled for K = 2, 3)."""
+    k = logp.shape[1]
+    if k == 3:
+        logp[c, 0] += ll[s, 0, y]
+        logp[c, 1] += ll[s, 1, y]
+        logp[c, 2] += ll[s, 2, y]
+    elif k == 2:
+        logp[c, 0] += ll[s, 0, y]
+        logp[c, 1] += ll[s, 1, y]
+    else:
+        for j in range(k):
+            logp[c, j] += ll[s, j, y]
+
+
 @njit(cache=True, error_model="numpy")
 def _serial(logp, cells, values, ll, sensor):
     k = logp.shape[1]
     for m in range(cells.size):
-        c = cells[m]
-        s = sensor[m]
-        y = values[m]
-        for j in range(k):
-            logp[c, j] += ll[s, j, y]
+        _add_row(logp, cells[m], ll, sensor[m], values[m])
     touched = np.unique(cells).astype(np.int64)
     d = np.empty((k, _BLOCK))
     mx = np.empty(_BLOCK)
@@ -223,10 +330,7 @@ def _parallel(logp, cells, values, ll, sensor, n_parts):
         for m in range(n_obs):
             c = cells[m]
             if c >= lo and c < hi:
-                s = sensor[m]
-                y = values[m]
-                for j in range(k):
-                    logp[c, j] += ll[s, j, y]
+                _add_row(logp, c, ll, sensor[m], values[m])
                 cnt += 1 - mark[c]
                 mark[c] = 1
         counts[t] = cnt
@@ -250,10 +354,12 @@ def _parallel(logp, cells, values, ll, sensor, n_parts):
     return touched, bad.sum()
 
 
-# Fewer observations than this run on one thread: waking the pool costs ~10 us when
-# idle and milliseconds when the cores are busy (the barrier waits for a descheduled
-# worker), more than the work.
-PARALLEL_MIN_OBS = 1 << 16
+# Fewer observations than this run on one thread. The update is memory-bound and each
+# thread of the range-partitioned scatter scans every observation, so a second thread
+# only shares the renormalisation (about 1.4x at best on two cores), while on a busy
+# machine the end-of-loop barrier waits for a descheduled worker: measured 5-40x
+# slower with two threads than with one on this shared 2-core machine.
+PARALLEL_MIN_OBS = 1 << 20
 
 
 def single_threaded(kernel, *args):

@@ -122,16 +122,21 @@ def test_binary_fusion_formula_2_38(fp_raise):
 
 @pytest.mark.parametrize("n_cells, n_obs", [(50, 3), (1000, 20), (300, 3000), (2000, 2000)])
 @pytest.mark.parametrize("zeros", [False, True])
-def test_kernel_agrees_with_add_at_reference(fp_raise, n_cells, n_obs, zeros):
-    """Covers the serial path (few observations) and the range-partitioned parallel one."""
-    rng = np.random.default_rng(n_cells + n_obs)
-    liks = _random_likelihoods(rng, 4, 3, zeros=zeros)
+@pytest.mark.parametrize("k", [2, 3, 4])
+def test_kernel_agrees_with_add_at_reference(fp_raise, n_cells, n_obs, zeros, k):
+    """Covers the serial path (few observations) and the range-partitioned one, and the
+    K = 2, K = 3 and generic renormalisations."""
+    rng = np.random.default_rng(n_cells + n_obs + k)
+    liks = _random_likelihoods(rng, 4, k, zeros=zeros)
     with np.errstate(divide="ignore"):
         ll = np.log(liks)
-    logp = log_belief(rng.dirichlet([1, 1, 1], size=n_cells))
+    prior = rng.dirichlet(np.ones(k), size=n_cells)
+    prior[: n_cells // 5, 0] = 0.0  # some states ruled out from the start
+    prior /= prior.sum(axis=1, keepdims=True)
+    logp = log_belief(prior)
     ref = logp.copy()
     cells = rng.integers(0, n_cells, n_obs)
-    values = rng.integers(0, 3, n_obs)
+    values = rng.integers(0, k, n_obs)
     sensor = rng.integers(0, 4, n_obs)
     # Make the observations possible under each sensor: drop obs whose value has zero
     # likelihood in every state (those would rule out everything).
