@@ -117,16 +117,44 @@ def fix_states(M0, n, a, e, beta, vc, cw, sw, dt, r, v, ii, jj):
         v[1, i, j] = vy
 
 
-def propagate(params, dt, check_tol):
+def _buffers(out, shape):
+    """Component-major buffers of ``shape`` = (2, N[, T]): fresh, or behind ``out``."""
+    if out is None:
+        return np.empty(shape), np.empty(shape)
+    try:
+        r, v = out
+        rb, vb = np.moveaxis(r, -1, 0), np.moveaxis(v, -1, 0)
+    except (TypeError, ValueError):
+        rb = vb = None
+    for b in (rb, vb):
+        if not (
+            isinstance(b, np.ndarray)
+            and b.shape == shape
+            and b.dtype == np.float64
+            and b.flags.c_contiguous
+            and b.flags.writeable
+        ):
+            want = shape[1:] + (2,)
+            raise ValueError(
+                f"out must be an (r, v) pair returned by an earlier propagate call of shape {want}; "
+                f"got {type(out).__name__} of shapes {[np.shape(x) for x in out] if isinstance(out, tuple | list) else '?'}"
+            )
+    if np.shares_memory(rb, vb):
+        raise ValueError("out: r and v must not share memory")
+    return rb, vb
+
+
+def propagate(params, dt, check_tol, out=None):
     """Run the kernels; params = (M0, n, a, e, beta, vc, cw, sw) 1-D float64 arrays.
 
     dt: float or 1-D array of time offsets [s]. Returns r, v as (N, 2) for a float dt and
     (N, T, 2) for an array, as views of component-major buffers (not C-contiguous).
+    ``out``: an (r, v) pair from an earlier call of the same shape, overwritten in place
+    (saves the allocation and first-touch page faults of fresh buffers).
     """
     N = params[0].shape[0]
     if np.ndim(dt) == 0:
-        r = np.empty((2, N))
-        v = np.empty((2, N))
+        r, v = _buffers(out, (2, N))
         bad = np.empty(N, dtype=np.bool_)
         propagate_one(*params, float(dt), r, v, bad, check_tol)
         if bad.any():
@@ -135,8 +163,7 @@ def propagate(params, dt, check_tol):
         return r.T, v.T
     dt = np.ascontiguousarray(dt, dtype=float)
     T = dt.shape[0]
-    r = np.empty((2, N, T))
-    v = np.empty((2, N, T))
+    r, v = _buffers(out, (2, N, T))
     bad = np.empty((N, T), dtype=np.bool_)
     if N and T:
         propagate_times(*params, dt, r, v, bad, check_tol)

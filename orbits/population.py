@@ -201,15 +201,17 @@ class OrbitPopulation:
         dt = self._dt(t)
         return self._M0 + self._n * dt if dt.ndim == 0 else self._M0[:, None] + self._n[:, None] * dt
 
-    def propagate(self, t, *, check_tol: float = CHECK_TOL):
+    def propagate(self, t, *, out=None, check_tol: float = CHECK_TOL):
         """Inertial positions r [km] and velocities v [km/s] at time(s) t [s].
 
         t scalar -> r, v of shape (N, 2); t of shape (T,) -> (N, T, 2). The arrays are
         views of component-major buffers (not C-contiguous; ``np.ascontiguousarray``
-        if that matters). ``check_tol`` as in :func:`orbits.kepler.solve_kepler`.
+        if that matters). ``out``: the (r, v) pair of an earlier call with the same
+        shapes, overwritten in place and returned (for loops: no fresh allocation).
+        ``check_tol`` as in :func:`orbits.kepler.solve_kepler`.
         """
         dt = self._dt(t)
-        return _propagate.propagate(self._params, dt[()] if dt.ndim == 0 else dt, float(check_tol))
+        return _propagate.propagate(self._params, dt[()] if dt.ndim == 0 else dt, float(check_tol), out)
 
     def propagate_reference(self, t):
         """Plain-numpy propagation (same contract as :meth:`propagate`, C-contiguous)."""

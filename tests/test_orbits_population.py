@@ -187,3 +187,22 @@ def test_validation_of_states_and_times():
         pop.propagate([0.0, np.nan])
     with pytest.raises(ValueError, match=r"scalar or a 1-D array"):
         pop.propagate(np.zeros((2, 2)))
+
+
+def test_out_buffers_are_reused():
+    pop = _random_population(50, 9)
+    r, v = pop.propagate(10.0)
+    r2, v2 = pop.propagate(2000.0, out=(r, v))
+    assert np.shares_memory(r2, r) and np.shares_memory(v2, v)
+    np.testing.assert_array_equal(r2, pop.propagate(2000.0)[0])
+    t = np.arange(4.0)
+    rt, vt = pop.propagate(t)
+    rt2, vt2 = pop.propagate(t + 100.0, out=(rt, vt))
+    assert np.shares_memory(rt2, rt)
+    np.testing.assert_array_equal(vt2, pop.propagate(t + 100.0)[1])
+    with pytest.raises(ValueError, match="out must be an"):
+        pop.propagate(1.0, out=(np.zeros((50, 2)), np.zeros((50, 2))))  # C-ordered, not ours
+    with pytest.raises(ValueError, match="out must be an"):
+        pop.propagate(t, out=(r, v))  # wrong shape
+    with pytest.raises(ValueError, match="share memory"):
+        pop.propagate(1.0, out=(r, r))
