@@ -22,6 +22,7 @@ from numba import njit, prange
 # Below this ratio of observations to cells, sorting the touched cells beats a
 # full-map marker scan.
 _SERIAL_RATIO = 1.0 / 8.0
+_SORT_MAX = 1024  # ... and always below this many observations
 _BLOCK = 256
 # exp(-40) < 2**-57: a term this small cannot change a sum that already holds the
 # row's maximum term exp(0) = 1, so it counts as 0 (also keeps exp_neg in range).
@@ -375,7 +376,7 @@ def single_threaded(kernel, *args):
 def fused_update(logp, cells, values, ll, sensor):
     """Apply validated observations in place; return (sorted unique touched cells, n_impossible)."""
     n = logp.shape[0]
-    if cells.size < _SERIAL_RATIO * n:
+    if cells.size < _SERIAL_RATIO * n or cells.size < _SORT_MAX:
         return _serial(logp, cells, values, ll, sensor)  # sort the few touched cells
     n_threads = numba.get_num_threads()
     if cells.size < PARALLEL_MIN_OBS or n_threads == 1:

@@ -99,15 +99,11 @@ def normalise(logp: np.ndarray) -> np.ndarray:
         return shifted - np.log(np.exp(shifted).sum(axis=-1, keepdims=True))
 
 
-def _check_update_args(logp, cells, values, log_likelihood, sensor):
-    if not isinstance(logp, np.ndarray) or logp.dtype != np.float64 or logp.ndim != 2:
-        raise ValueError(
-            "logp must be a float64 numpy array of shape (N, K); got "
-            f"{type(logp).__name__} {getattr(logp, 'dtype', None)} {getattr(logp, 'shape', None)}"
-        )
-    if not logp.flags.writeable or not logp.flags.c_contiguous:
-        raise ValueError("logp must be a writeable C-contiguous array (it is updated in place)")
-    n, k = logp.shape
+_LL_CACHE: dict = {}  # bytes of validated log-likelihood stacks -> read-only copy
+
+
+def _checked_log_likelihood(log_likelihood, k):
+    """(S, K, K) float64 C-contiguous validated log-likelihood stack (cached by value)."""
     ll = np.asarray(log_likelihood, dtype=np.float64)
     if ll.ndim == 2:
         ll = ll[None]
@@ -115,6 +111,10 @@ def _check_update_args(logp, cells, values, log_likelihood, sensor):
         raise ValueError(
             f"log_likelihood must have shape ({k}, {k}) or (S, {k}, {k}); got {np.shape(log_likelihood)}"
         )
+    key = (ll.shape, ll.tobytes())
+    hit = _LL_CACHE.get(key)
+    if hit is not None:
+        return hit
     if np.any(np.isnan(ll)) or np.any(ll > 1e-12):
         raise ValueError("log_likelihood must be log-probabilities (<= 0, -inf allowed, no NaN)")
     with np.errstate(under="ignore"):
@@ -124,6 +124,24 @@ def _check_update_args(logp, cells, values, log_likelihood, sensor):
             "log_likelihood rows must be log-distributions over Y "
             f"(exp summing to 1 within {_PROB_TOL:g}); got row sums {rows.ravel()}"
         )
+    ll = np.ascontiguousarray(ll).copy()
+    ll.setflags(write=False)
+    if len(_LL_CACHE) >= 64:
+        _LL_CACHE.pop(next(iter(_LL_CACHE)))
+    _LL_CACHE[key] = ll
+    return ll
+
+
+def _check_update_args(logp, cells, values, log_likelihood, sensor):
+    if not isinstance(logp, np.ndarray) or logp.dtype != np.float64 or logp.ndim != 2:
+        raise ValueError(
+            "logp must be a float64 numpy array of shape (N, K); got "
+            f"{type(logp).__name__} {getattr(logp, 'dtype', None)} {getattr(logp, 'shape', None)}"
+        )
+    if not logp.flags.writeable or not logp.flags.c_contiguous:
+        raise ValueError("logp must be a writeable C-contiguous array (it is updated in place)")
+    n, k = logp.shape
+    ll = _checked_log_likelihood(log_likelihood, k)
     cells = np.asarray(cells)
     values = np.asarray(values)
     if cells.ndim != 1 or values.shape != cells.shape:
@@ -149,7 +167,7 @@ def _check_update_args(logp, cells, values, log_likelihood, sensor):
         cells = cells.astype(np.int64)
         values = values.astype(np.int64)
         sensor = sensor.astype(np.int64)
-    return n, k, np.ascontiguousarray(cells), np.ascontiguousarray(values), np.ascontiguousarray(ll), np.ascontiguousarray(sensor)
+    return n, k, np.ascontiguousarray(cells), np.ascontiguousarray(values), ll, np.ascontiguousarray(sensor)
 
 
 def _range_error(name, arr, upper):
