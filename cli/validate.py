@@ -1,0 +1,33 @@
+"""``ssa-sim validate``: check a scenario (file or built-in name) and print a short summary."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import warnings
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "validate",
+        help="check a scenario file and print a summary",
+        description="Read and validate a scenario (a TOML file or a built-in name) and print a short "
+        "summary. Exit 0 if valid; exit 2 with one line per problem otherwise.",
+    )
+    p.add_argument("scenario", help="scenario TOML file or built-in name (see `ssa-sim scenarios`)")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from ssa.scenario import ScenarioWarning, describe, load_scenario
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", ScenarioWarning)
+        scenario = load_scenario(args.scenario)
+    print(describe(scenario))
+    for w in caught:
+        if issubclass(w.category, ScenarioWarning):
+            print(f"ssa-sim: warning: {w.message}", file=sys.stderr)
+        else:  # not ours: show it as Python would
+            warnings.showwarning(w.message, w.category, w.filename, w.lineno)
+    return 0

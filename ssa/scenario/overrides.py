@@ -1,0 +1,117 @@
+"""Dotted-path overrides of a validated scenario (the CLI's --duration/--step/--seed, sweeps).
+
+``scenario_with(s, {"decision.gamma": 0.01, "sensors[0].field_of_regard.range_km": 2e4})``
+replaces values in the scenario's data and validates the result again, so an override
+that breaks a rule (a step longer than the duration, say) is reported like a bad file.
+Setting one member of a group of alternatives (duration_s / duration_sidereal_days;
+nu_deg / M_deg / longitude_deg; n_rings / ring_edges_km; matrix / beta_diag + nu)
+drops the other members given in the same table.
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Mapping
+from typing import Any
+
+from ssa.scenario._problems import ScenarioError, Problem
+
+_SEGMENT = re.compile(r"([A-Za-z_][A-Za-z0-9_]*)((?:\[\d+\])*)")
+_INDEX = re.compile(r"\[(\d+)\]")
+
+#: setting a key drops the other keys of its group from the same table
+_ALTERNATIVES = [
+    ("duration_s", "duration_sidereal_days"),
+    ("nu_deg", "M_deg", "longitude_deg"),
+    ("n_rings", "ring_edges_km"),
+    ("matrix", "beta_diag"),
+    ("matrix", "nu"),
+]
+
+
+def parse_path(path: str) -> list[str | int]:
+    """'sensors[0].field_of_regard.range_km' -> ['sensors', 0, 'field_of_regard', 'range_km']."""
+    out: list[str | int] = []
+    if not isinstance(path, str) or not path:
+        raise ScenarioError(f"override path {path!r}: expected a dotted path such as 'decision.gamma'")
+    for seg in path.split("."):
+        m = _SEGMENT.fullmatch(seg)
+        if m is None:
+            raise ScenarioError(f"override path {path!r}: cannot read {seg!r}; expected a dotted path such as "
+                                "'decision.gamma' or 'sensors[0].field_of_regard.range_km'")
+        out.append(m.group(1))
+        out.extend(int(i) for i in _INDEX.findall(m.group(2)))
+    return out
+
+
+def _plain(value: Any) -> Any:
+    """numpy scalars/arrays -> Python values (the schema is strict about types)."""
+    if hasattr(value, "tolist") and not isinstance(value, (str, bytes)):
+        return value.tolist()
+    if isinstance(value, Mapping):
+        return {k: _plain(v) for k, v in value.items()}
+    if isinstance(value, (list, tuple)):
+        return [_plain(v) for v in value]
+    return value
+
+
+def _set(data: dict, parts: list[str | int], value: Any, path: str) -> None:
+    node: Any = data
+    for depth, part in enumerate(parts[:-1]):
+        here = ".".join(map(str, parts[: depth + 1]))
+        if isinstance(part, int):
+            if not isinstance(node, list):
+                raise ScenarioError(f"override path {path!r}: {here!r} is not an array")
+            if part >= len(node):
+                raise ScenarioError(f"override path {path!r}: index {part} out of range (the array has "
+                                    f"{len(node)} item(s))")
+            nxt = node[part]
+        else:
+            if not isinstance(node, dict):
+                raise ScenarioError(f"override path {path!r}: {here!r} is not a table")
+            nxt = node.get(part)
+            if nxt is None:  # an optional table not given (e.g. communication): start it empty
+                nxt = [] if isinstance(parts[depth + 1], int) else {}
+                node[part] = nxt
+        node = nxt
+    last = parts[-1]
+    if isinstance(last, int):
+        if not isinstance(node, list) or last >= len(node):
+            raise ScenarioError(f"override path {path!r}: index {last} out of range")
+        node[last] = value
+        return
+    if not isinstance(node, dict):
+        raise ScenarioError(f"override path {path!r}: the parent of {last!r} is not a table")
+    for group in _ALTERNATIVES:
+        if last in group:
+            for other in group:
+                if other != last:
+                    node.pop(other, None)
+    if last == "ring_edges_km":
+        node.pop("r_min_km", None)
+        node.pop("r_max_km", None)
+    node[last] = value
+
+
+def scenario_with(scenario, overrides: Mapping[str, Any]):
+    """A re-validated copy of ``scenario`` with values replaced at dotted paths.
+
+    Paths use the file's keys; list items are 0-based indices (``sensors[0]``). An
+    unknown key or index, or a value that breaks a rule, raises ``ScenarioError``
+    (an ``InputError``) naming the path.
+    """
+    from ssa.scenario.loading import validate_data
+
+    if not overrides:
+        return scenario
+    data = scenario.model_dump(exclude_none=True)
+    applied = {}
+    for path, value in overrides.items():
+        value = _plain(value)
+        _set(data, parse_path(path), value, path)
+        applied[path] = value
+    shown = ", ".join(f"{k}={v!r}" for k, v in applied.items())
+    out = validate_data(data, scenario.source, context=f" after override {shown}")
+    out._source_text = scenario.source_text
+    out._overrides = {**scenario.overrides, **applied}
+    return out

@@ -1,0 +1,28 @@
+"""A short human-readable summary of a scenario (``ssa-sim validate``)."""
+
+from __future__ import annotations
+
+from orbits.constants import SIDEREAL_DAY
+
+
+def describe(scenario) -> str:
+    """Name, source, cells, sensors, objects and steps, one line each."""
+    d, sim = scenario.domain, scenario.simulation
+    n_space = sum(s.kind == "space" for s in scenario.sensors)
+    n_ground = len(scenario.sensors) - n_space
+    n_pop = sum(p.count for p in scenario.populations)
+    objects = f"{scenario.n_objects} ({len(scenario.objects)} listed"
+    objects += f", {n_pop} drawn from {len(scenario.populations)} population(s))" if scenario.populations else ")"
+    lines = [
+        f"scenario: {scenario.name} ({scenario.source})",
+        f"cells:    {d.n_cells} ({d.ring_count} rings x {d.n_sectors} sectors, r {d.r_min:.6g}..{d.r_max:.6g} km)",
+        f"sensors:  {len(scenario.sensors)} ({n_space} space, {n_ground} ground)",
+        f"objects:  {objects}",
+        f"steps:    {sim.n_steps} x {sim.step_s:g} s (duration {sim.duration:.10g} s = "
+        f"{sim.duration / SIDEREAL_DAY:.4g} sidereal days, epoch {sim.epoch} UTC)",
+        f"policy:   {scenario.decision.policy}, gamma {scenario.decision.gamma:g}, "
+        f"belief transition {scenario.belief.transition}",
+    ]
+    if scenario.overrides:
+        lines.append("overrides: " + ", ".join(f"{k}={v!r}" for k, v in scenario.overrides.items()))
+    return "\n".join(lines)
