@@ -8,6 +8,10 @@ Tables (built once per call from the likelihood and the cost matrix):
 
 Per cell the minimum Bayes risk with L looks is
 ``sum_z min_i sum_j mc[z, i, j] * pi[j] + L * c_obs`` (SEED-GUIDE note 4).
+
+The per-cell kernels serve any K on one thread (K >= 4 is not used by the simulator;
+keeping them serial saves their parallel compilation); K = 2 and 3 have the blocked,
+vectorised, parallel kernels below.
 """
 
 from __future__ import annotations
@@ -46,7 +50,7 @@ def _outcome_min(mc, z, pi, idx):
     return m
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True)
 def risk_table(pi, cost, mc, offsets, c_obs, risk, decision, observe):
     """Fill risk (n, max_obs+1), decision (n,), observe (n,) for priors pi (n, K)."""
     n = pi.shape[0]
@@ -67,7 +71,7 @@ def risk_table(pi, cost, mc, offsets, c_obs, risk, decision, observe):
         observe[idx] = best < r0
 
 
-@njit(cache=True, parallel=True)
+@njit(cache=True)
 def observe_only(pi, cost, mc, offsets, c_obs, observe, decision):
     """observe (n,) and stop-now decision (n,) with the exact shortcuts of note 4.
 

@@ -136,7 +136,8 @@ def _prepare(prior, likelihood, c_obs, cost, max_obs, check_prior=True):
     if c.size == 1:
         c_flat, c_step = c.reshape(1).copy(), 0
     else:
-        c_flat, c_step = np.ascontiguousarray(np.broadcast_to(c, batch).reshape(n)), 1
+        # a fresh writable array: one kernel signature whatever the caller passed
+        c_flat, c_step = np.array(np.broadcast_to(c, batch).reshape(n), dtype=np.float64), 1
     return np.ascontiguousarray(pi.reshape(n, k)), batch, lik, cst, c_flat, c_step, max_obs
 
 
@@ -172,16 +173,13 @@ def _run(pi, batch, lik, cst, c, c_step, max_obs, settle):
             raise _bad_prior(pi, int(bad[bad >= 0].min()), batch)
     else:
         _check_rows("prior", pi)
-        c_full = np.ascontiguousarray(np.broadcast_to(c, (n,))) if c_step == 0 else c
+        c_full = np.array(np.broadcast_to(c, (n,))) if c_step == 0 else c
         kernel, args = (
             (_kernels.observe_only, (pi, cst, mc, offsets, c_full, observe, decision))
             if settle
             else (_kernels.risk_table, (pi, cst, mc, offsets, c_full, risk, decision, observe))
         )
-        if n < PARALLEL_MIN_CELLS:
-            single_threaded(kernel, *args)
-        else:
-            kernel(*args)
+        kernel(*args)
     return risk, observe, decision
 
 
@@ -341,8 +339,8 @@ def sequential_decision(prior, likelihood, c_obs, *, cost=None, max_obs: int = 4
         observe = np.empty(pi.shape[0], dtype=np.bool_)
         decision = np.empty(pi.shape[0], dtype=np.int64)
         mc, offsets = _tables(lik, cst, max_obs)
-        c_full = np.ascontiguousarray(np.broadcast_to(c, pi.shape[:1]))
-        single_threaded(_kernels.risk_table, pi, cst, mc, offsets, c_full, risk, decision, observe)
+        c_full = np.array(np.broadcast_to(c, pi.shape[:1]))
+        _kernels.risk_table(pi, cst, mc, offsets, c_full, risk, decision, observe)
     else:
         risk, observe, decision = _run(pi, batch, lik, cst, c, c_step, max_obs, settle=False)
     return SequentialDecision(

@@ -164,6 +164,7 @@ def test_both_kernel_paths_agree_exactly():
     n, m = 500, 4000
     logp = log_belief(rng.dirichlet([1, 1, 1], size=n))
     ll = np.log(_random_likelihoods(rng, 2, 3))
+    ll.setflags(write=False)  # as fused_update passes it (one kernel signature)
     cells, values, sensor = rng.integers(0, n, m), rng.integers(0, 3, m), rng.integers(0, 2, m)
     a, b = logp.copy(), logp.copy()
     ta, bad_a = _belief_kernels._serial(a, cells, values, ll, sensor)
