@@ -457,9 +457,11 @@ def one_look_ahead_thresholds(beta: float, c_obs: float, c_d0: float = 1.0, c_d1
 
     if gap(0.5) <= 0:
         return math.nan, math.nan
-    if gap(m) >= 0:
-        p = c_obs / (c_d0 - c_d1)  # gap(m) >= 0 with c_obs >= 0 implies c_d0 > c_d1 (or c_obs = 0)
+    if gap(m) >= 0 and c_d0 > c_d1:
+        p = c_obs / (c_d0 - c_d1)  # crossing on the rising piece c_obs + c_d1 p
     else:
+        # crossing on the flat piece c_obs + c_d1 m; also c_d0 == c_d1 with c_obs = 0,
+        # where the gap is 0 up to m and positive beyond
         p = (c_obs + c_d1 * m) / c_d0
     return float(p), float(1.0 - p)
 

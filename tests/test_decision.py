@@ -66,6 +66,13 @@ def test_one_look_ahead_thresholds_table_6_3(c_obs, pi_l):
     assert lo + hi == pytest.approx(1.0, abs=1e-15)
 
 
+def test_one_look_ahead_thresholds_free_looks():
+    assert one_look_ahead_thresholds(0.6, 0.0, 1.0, 0.3) == (0.0, 1.0)
+    # equal wrong-decision costs: looking only pays beyond the sensor's error rate m
+    assert one_look_ahead_thresholds(0.7, 0.0, 0.5, 0.5) == pytest.approx((0.3, 0.7), abs=1e-15)
+    assert one_look_ahead_thresholds(0.6, 0.05, 0.0, 0.3) == pytest.approx((math.nan, math.nan), nan_ok=True)
+
+
 @pytest.mark.parametrize("beta", [0.3, 0.6, 0.8])
 def test_one_look_ahead_thresholds_table_6_2(beta):
     lo, hi = one_look_ahead_thresholds(beta, 0.05)
