@@ -45,24 +45,36 @@ def test_bad_scenario_in_process(path, expected, capsys):
     assert "Traceback" not in err
 
 
-def test_bad_scenarios_in_subprocesses():
-    """The same corpus through the real entry point; several processes at a time."""
+#: one case per kind of failure, run through a real process by default (all: -m slow)
+SUBPROCESS_SAMPLE = ["toml_syntax", "not_utf8", "n_rings_string", "missing_domain", "unknown_region_key",
+                     "sensor_kind_unknown", "ground_orbital_elements", "perigee_inside_earth",
+                     "duplicate_sensor_id", "step_gt_duration"]
+
+
+def _run_corpus_in_subprocesses(cases) -> list:
     env = {**os.environ, "PYTHONPATH": str(REPO) + os.pathsep + os.environ.get("PYTHONPATH", "")}
-    procs = []
-    pending = list(CASES)
-    results = []
+    procs, pending, results = [], list(cases), []
     while pending or procs:
-        while pending and len(procs) < 4:
+        while pending and len(procs) < 2:
             path, expected = pending.pop()
             p = subprocess.Popen([sys.executable, "-m", "cli.main", "validate", str(path)], cwd=REPO, env=env,
                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
             procs.append((p, path, expected))
         p, path, expected = procs.pop(0)
         out, err = p.communicate(timeout=120)
-        results.append((path.name, p.returncode, expected in err, "Traceback" in err, out))
-    bad = [r for r in results if r[1] != 2 or not r[2] or r[3] or r[4]]
-    assert not bad, bad
-    assert len(results) == len(CASES)
+        results.append((path.name, p.returncode, expected in err, "Traceback" in err, out, err))
+    return [r for r in results if r[1] != 2 or not r[2] or r[3] or r[4]]
+
+
+def test_bad_scenarios_in_subprocesses_sample():
+    cases = [c for c in CASES if c[0].stem in SUBPROCESS_SAMPLE]
+    assert len(cases) == len(SUBPROCESS_SAMPLE)
+    assert _run_corpus_in_subprocesses(cases) == []
+
+
+@pytest.mark.slow
+def test_bad_scenarios_in_subprocesses_all():
+    assert _run_corpus_in_subprocesses(CASES) == []
 
 
 def test_validate_builtins_subprocess():

@@ -184,8 +184,12 @@ class Simulation(_Model):
 
     @property
     def epoch_unix_ns(self) -> int:
-        """Unix time of the epoch [ns] (UTC, leap seconds not counted, as Unix time does)."""
-        return int(self.epoch_time.to_value("unix", subfmt="decimal") * 10**9)
+        """Unix time of the epoch [ns] (UTC, leap seconds not counted, as Unix time does); exact."""
+        dt = _epoch_datetime(self.epoch)
+        if dt is None:  # a leap second: astropy knows where it is
+            return int(round(self.epoch_time.to_value("unix", subfmt="decimal") * 10**9))
+        delta = dt - _dt.datetime(1970, 1, 1)
+        return (delta.days * 86400 + delta.seconds) * 10**9 + delta.microseconds * 1000
 
 
 # --- [domain] ------------------------------------------------------------------------------

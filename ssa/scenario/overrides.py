@@ -14,7 +14,7 @@ import re
 from collections.abc import Mapping
 from typing import Any
 
-from ssa.scenario._problems import ScenarioError, Problem
+from ssa.scenario._problems import ScenarioError, format_path
 
 _SEGMENT = re.compile(r"([A-Za-z_][A-Za-z0-9_]*)((?:\[\d+\])*)")
 _INDEX = re.compile(r"\[(\d+)\]")
@@ -58,7 +58,7 @@ def _plain(value: Any) -> Any:
 def _set(data: dict, parts: list[str | int], value: Any, path: str) -> None:
     node: Any = data
     for depth, part in enumerate(parts[:-1]):
-        here = ".".join(map(str, parts[: depth + 1]))
+        here = format_path(tuple(parts[: depth + 1]))
         if isinstance(part, int):
             if not isinstance(node, list):
                 raise ScenarioError(f"override path {path!r}: {here!r} is not an array")
@@ -75,13 +75,17 @@ def _set(data: dict, parts: list[str | int], value: Any, path: str) -> None:
                 node[part] = nxt
         node = nxt
     last = parts[-1]
+    parent = format_path(tuple(parts[:-1]))
     if isinstance(last, int):
-        if not isinstance(node, list) or last >= len(node):
-            raise ScenarioError(f"override path {path!r}: index {last} out of range")
+        if not isinstance(node, list):
+            raise ScenarioError(f"override path {path!r}: {parent!r} is not an array")
+        if last >= len(node):
+            raise ScenarioError(f"override path {path!r}: index {last} out of range (the array has "
+                                f"{len(node)} item(s))")
         node[last] = value
         return
     if not isinstance(node, dict):
-        raise ScenarioError(f"override path {path!r}: the parent of {last!r} is not a table")
+        raise ScenarioError(f"override path {path!r}: {parent!r} is not a table")
     for group in _ALTERNATIVES:
         if last in group:
             for other in group:
