@@ -4,7 +4,7 @@ Baselines measured in the same run:
 - a straightforward per-cell Python implementation (one cell at a time, numpy inside,
   outcome tables precomputed once), timed on 2000 cells and scaled per cell;
 - the chunked plain-numpy backend (``backend="numpy"``);
-- the numba kernel on one thread (the default runs batches >= 2^14 cells in parallel).
+- the numba kernel on one thread (the default runs batches >= 2^16 cells in parallel).
 """
 
 from __future__ import annotations

@@ -128,17 +128,31 @@ def apply_log_small(x, out):
 
 @njit(cache=True)
 def first_out_of_range(cells, n, values, k, sensor, s):
-    """Index of the first observation with an index outside its range, or -1."""
-    for m in range(cells.size):
-        if (
-            cells[m] < 0
-            or cells[m] >= n
-            or values[m] < 0
-            or values[m] >= k
-            or sensor[m] < 0
-            or sensor[m] >= s
-        ):
-            return m
+    """Index of the first observation with an index outside its range, or -1.
+
+    A branch-free (vectorised) pass over blocks; only a block with a bad entry is
+    searched element by element.
+    """
+    size = cells.size
+    for b0 in range(0, size, 4096):
+        b1 = min(size, b0 + 4096)
+        bad = 0
+        for m in range(b0, b1):
+            c = cells[m]
+            y = values[m]
+            q = sensor[m]
+            bad |= (c < 0) | (c >= n) | (y < 0) | (y >= k) | (q < 0) | (q >= s)
+        if bad:
+            for m in range(b0, b1):
+                if (
+                    cells[m] < 0
+                    or cells[m] >= n
+                    or values[m] < 0
+                    or values[m] >= k
+                    or sensor[m] < 0
+                    or sensor[m] >= s
+                ):
+                    return m
     return -1
 
 

@@ -48,7 +48,7 @@ _PROB_TOL = 1e-9
 _CHUNK = 1 << 15  # cells per block of the numpy reference
 # Fewer cells than this are evaluated on the calling thread only (a parallel launch
 # costs more than the work there, and far more when the cores are busy).
-PARALLEL_MIN_CELLS = 1 << 14
+PARALLEL_MIN_CELLS = 1 << 16
 
 
 class SequentialDecision(NamedTuple):
