@@ -29,6 +29,7 @@ import numba
 import numpy as np
 
 from ._fastmath import TWO_PI_HI, TWO_PI_LO, cbrt, reduce_angle, sincos, x_minus_sin
+from ._parallel import run_kernel
 from ._units import strip
 
 __all__ = ["solve_kepler", "solve_kepler_reference", "kepler_residual"]
@@ -42,6 +43,7 @@ CHECK_TOL = 1e-9
 
 _JIT_INLINE = dict(inline="always", error_model="numpy", fastmath=False)
 _JIT_KERNEL = dict(parallel=True, error_model="numpy", fastmath=False, cache=True)
+_JIT_SERIAL = dict(error_model="numpy", fastmath=False, cache=True)
 
 
 @numba.njit(**_JIT_INLINE)
@@ -140,9 +142,9 @@ def _solve_kernel(M, e, out, bad, check_tol):
         bad[i] = valid & (not ok)
 
 
-@numba.njit(parallel=True, error_model="numpy", fastmath=False, cache=True)
+@numba.njit(**_JIT_SERIAL)
 def _fix_kernel(M, e, out, idx):
-    for j in numba.prange(idx.shape[0]):
+    for j in range(idx.shape[0]):  # rare: serial
         i = idx[j]
         mr, k = reduce_angle(M[i])
         E = kepler_safeguarded(min(abs(mr), _PI), e[i])
@@ -180,7 +182,7 @@ def solve_kepler(M, e, *, check_tol: float = CHECK_TOL):
     Mf, ef, shape = _as_flat_pair(M, e)
     out = np.empty(Mf.shape[0])
     bad = np.empty(Mf.shape[0], dtype=np.bool_)
-    _solve_kernel(Mf, ef, out, bad, float(check_tol))
+    run_kernel(_solve_kernel, Mf.shape[0], Mf, ef, out, bad, float(check_tol))
     if bad.any():
         _fix_kernel(Mf, ef, out, np.flatnonzero(bad))
     return _shaped(out, shape)

@@ -87,15 +87,8 @@ class OrbitPopulation:
         self._n = vc / a
         self._n.flags.writeable = False
         beta = np.sqrt((1.0 - e) * (1.0 + e))
-        self._params = (
-            self._M0,
-            self._n,
-            a,
-            e,
-            beta,
-            vc,
-            np.cos(self._omega),
-            np.sin(self._omega),
+        self._params = _propagate.pack(
+            self._M0, self._n, a, e, beta, vc, np.cos(self._omega), np.sin(self._omega)
         )
 
     # ----------------------------------------------------------------- builders

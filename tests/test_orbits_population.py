@@ -89,6 +89,13 @@ def test_fast_kernel_agrees_with_numpy_path():
     assert np.max(np.abs(rf - r) / scale) < 1e-12
     rf1, _ = pop.propagate(4567.0, check_tol=-1.0)
     assert np.max(np.abs(rf1 - r1) / pop.a[:, None]) < 1e-12
+    # above PARALLEL_MIN the one-time kernel runs on the thread pool
+    big = _random_population(20_000, 2)
+    rb, vb = big.propagate(777.0)
+    rbr, vbr = big.propagate_reference(777.0)
+    assert np.max(np.abs(rb - rbr) / big.a[:, None]) < 1e-12
+    assert np.max(np.abs(vb - vbr)) < 1e-11
+    np.testing.assert_allclose(big.propagate(777.0, check_tol=-1.0)[0], rb, rtol=0, atol=1e-12 * big.a.max())
 
 
 def test_epoch_and_builders():
