@@ -126,13 +126,16 @@ def _prepare(prior, likelihood, c_obs, cost, max_obs, check_prior=True):
     n = int(np.prod(batch, dtype=np.int64))
     c = np.asarray(c_obs, dtype=np.float64)
     if not np.all(np.isfinite(c)) or np.any(c < 0):
-        raise ValueError(f"c_obs must be finite and >= 0; got {np.asarray(c_obs)!r}")
-    try:
-        np.broadcast_shapes(c.shape, batch)
-        if np.broadcast_shapes(c.shape, batch) != batch:
-            raise ValueError
-    except ValueError:
-        raise ValueError(f"c_obs of shape {c.shape} does not broadcast to the prior's batch shape {batch}") from None
+        bad = c[~(np.isfinite(c) & (c >= 0))]
+        shown = c.tolist() if c.size <= 8 else f"{bad.size} bad entries, first {float(bad[0])!r}"
+        raise ValueError(f"c_obs must be finite and >= 0; got {shown}")
+    if c.size != 1:
+        try:
+            ok = np.broadcast_shapes(c.shape, batch) == batch
+        except ValueError:
+            ok = False
+        if not ok:
+            raise ValueError(f"c_obs of shape {c.shape} does not broadcast to the prior's batch shape {batch}")
     if c.size == 1:
         c_flat, c_step = c.reshape(1).copy(), 0
     else:
