@@ -43,22 +43,45 @@ SBSS grid (5.4.4) extends "up to an altitude of 43,629 km"; scenarios set their 
 
 
 @numba.njit(cache=True)
-def _cell_of_point(x, y, edges, n_sectors, theta_origin, width, sector_edges):
-    """Cell of one fixed-frame point: ``cell_of_polar(sqrt(x^2 + y^2), atan2(y, x))``."""
+def _lookup(r, theta, edges, inv_dr, n_sectors, theta_origin, width, sector_edges):
+    """Cell of one polar point; the same floating-point steps as ``ring_of``/``sector_of``.
+
+    Rings: with ``inv_dr > 0`` (evenly spaced edges) a guess floor((r - r_min) inv_dr)
+    settled against the stored edges, otherwise bisection; both find the ring with
+    edges[ring] <= r < edges[ring + 1] exactly, like ``searchsorted(side='right')``.
+    Angles: phi = (theta - theta_origin) mod 2 pi, reduced by exact additions of 2 pi
+    where that gives numpy's ``np.mod`` result, with ``%`` (the same fmod-based rule)
+    otherwise.
+    """
     n_r = edges.size - 1
-    r = math.sqrt(x * x + y * y)
-    theta = math.atan2(y, x)
     if not (r >= edges[0] and r < edges[n_r] and math.isfinite(theta)):
         return -1
-    lo = 0
-    hi = n_r  # invariant: edges[lo] <= r < edges[hi]
-    while hi - lo > 1:
-        mid = (lo + hi) // 2
-        if edges[mid] <= r:
-            lo = mid
-        else:
-            hi = mid
-    phi = (theta - theta_origin) % (2.0 * math.pi)
+    if inv_dr > 0.0:
+        lo = min(int((r - edges[0]) * inv_dr), n_r - 1)
+        while edges[lo] > r:
+            lo -= 1
+        while edges[lo + 1] <= r:
+            lo += 1
+    else:
+        lo = 0
+        hi = n_r  # invariant: edges[lo] <= r < edges[hi]
+        while hi - lo > 1:
+            mid = (lo + hi) // 2
+            if edges[mid] <= r:
+                lo = mid
+            else:
+                hi = mid
+    x = theta - theta_origin
+    if 0.0 <= x < TWO_PI:
+        phi = x
+    elif -2.0 * TWO_PI < x < 0.0:
+        phi = x + TWO_PI
+        if phi < 0.0:
+            phi += TWO_PI
+    elif TWO_PI <= x < 2.0 * TWO_PI:
+        phi = x - TWO_PI
+    else:
+        phi = x % TWO_PI
     s = min(int(math.floor(phi / width)), n_sectors - 1)
     if phi < sector_edges[s]:
         s -= 1
@@ -69,19 +92,38 @@ def _cell_of_point(x, y, edges, n_sectors, theta_origin, width, sector_edges):
 
 
 @numba.njit(parallel=True, cache=True)
-def _cell_of_parallel(x, y, edges, n_sectors, theta_origin, width, sector_edges, out):
+def _lookup_xy_parallel(x, y, theta, edges, inv_dr, n_sectors, theta_origin, width, sector_edges,
+                        out):
+    """``_lookup`` of r = sqrt(x^2 + y^2) (the same operations as numpy's) and given theta."""
     for m in numba.prange(x.size):
-        out[m] = _cell_of_point(x[m], y[m], edges, n_sectors, theta_origin, width, sector_edges)
+        out[m] = _lookup(math.sqrt(x[m] * x[m] + y[m] * y[m]), theta[m], edges, inv_dr,
+                         n_sectors, theta_origin, width, sector_edges)
 
 
 @numba.njit(cache=True)
-def _cell_of_serial(x, y, edges, n_sectors, theta_origin, width, sector_edges, out):
+def _lookup_xy_serial(x, y, theta, edges, inv_dr, n_sectors, theta_origin, width, sector_edges,
+                      out):
     for m in range(x.size):
-        out[m] = _cell_of_point(x[m], y[m], edges, n_sectors, theta_origin, width, sector_edges)
+        out[m] = _lookup(math.sqrt(x[m] * x[m] + y[m] * y[m]), theta[m], edges, inv_dr,
+                         n_sectors, theta_origin, width, sector_edges)
+
+
+@numba.njit(parallel=True, cache=True)
+def _lookup_parallel(r, theta, edges, inv_dr, n_sectors, theta_origin, width, sector_edges, out):
+    for m in numba.prange(r.size):
+        out[m] = _lookup(r[m], theta[m], edges, inv_dr, n_sectors, theta_origin, width,
+                         sector_edges)
+
+
+@numba.njit(cache=True)
+def _lookup_serial(r, theta, edges, inv_dr, n_sectors, theta_origin, width, sector_edges, out):
+    for m in range(r.size):
+        out[m] = _lookup(r[m], theta[m], edges, inv_dr, n_sectors, theta_origin, width,
+                         sector_edges)
 
 
 PARALLEL_MIN_POINTS = 50_000
-"""Points from which ``cell_of`` runs multi-threaded (results are identical)."""
+"""Points from which ``cell_of``/``cell_of_polar`` run multi-threaded (results are identical)."""
 
 
 def _readonly(arr: np.ndarray) -> np.ndarray:
@@ -128,6 +170,10 @@ class PolarGrid:
         self.n_cells = self.n_rings * self.n_sectors
         self.r_min = float(edges[0])
         self.r_max = float(edges[-1])
+        uniform = np.linspace(self.r_min, self.r_max, self.n_rings + 1)
+        # evenly spaced rings (to 1e-9 of a ring): cell_of guesses the ring arithmetically
+        even = np.allclose(edges, uniform, rtol=0.0, atol=1e-9 * (self.r_max - self.r_min) / self.n_rings)
+        self._inv_dr = self.n_rings / (self.r_max - self.r_min) if even else 0.0
         self.theta_origin = float(theta_start) % TWO_PI
         self.sector_width = TWO_PI / self.n_sectors
         rel = np.arange(self.n_sectors + 1, dtype=np.float64) * self.sector_width
@@ -196,39 +242,61 @@ class PolarGrid:
         return np.where(finite, sector, -1)
 
     def cell_of_polar(self, r, theta) -> np.ndarray:
-        """Cell index int64 of polar points ``(r [km], theta [rad])``, broadcast; -1 outside."""
+        """Cell index int64 of polar points ``(r [km], theta [rad])``, broadcast; -1 outside.
+
+        Numba kernel (threaded from ``PARALLEL_MIN_POINTS`` points); equals
+        :meth:`cell_of_polar_reference` exactly.
+        """
+        r, theta = np.broadcast_arrays(np.asarray(r, dtype=np.float64),
+                                       np.asarray(theta, dtype=np.float64))
+        shape = r.shape
+        r = np.ascontiguousarray(r).ravel()
+        theta = np.ascontiguousarray(theta).ravel()
+        out = np.empty(r.size, dtype=np.int64)
+        kernel = _lookup_parallel if r.size >= PARALLEL_MIN_POINTS else _lookup_serial
+        kernel(r, theta, self.ring_edges, self._inv_dr, self.n_sectors, self.theta_origin,
+               self.sector_width, self.sector_edges, out)
+        return out.reshape(shape)
+
+    def cell_of_polar_reference(self, r, theta) -> np.ndarray:
+        """Plain-numpy :meth:`cell_of_polar` (``ring_of`` and ``sector_of``)."""
         r, theta = np.broadcast_arrays(np.asarray(r, dtype=np.float64),
                                        np.asarray(theta, dtype=np.float64))
         ring = self.ring_of(r)
         sector = self.sector_of(theta)
         return np.where((ring >= 0) & (sector >= 0), ring * self.n_sectors + sector, -1)
 
+    @staticmethod
+    def _polar(points_fixed) -> tuple[np.ndarray, np.ndarray]:
+        p = np.asarray(points_fixed, dtype=np.float64)
+        if p.ndim < 1 or p.shape[-1] != 2:
+            raise ValueError(f"points_fixed must have shape (..., 2) (x, y) in km, got shape {p.shape}")
+        x = p[..., 0]
+        y = p[..., 1]
+        return np.sqrt(x * x + y * y), np.arctan2(y, x)
+
     def cell_of(self, points_fixed) -> np.ndarray:
         """Cell index int64 ``(...)`` of fixed-frame points ``(..., 2)`` [km]; -1 outside.
 
-        Numba-parallel; equals ``cell_of_polar(sqrt(x^2 + y^2), math.atan2(y, x))``
-        exactly (libm atan2; numpy's SIMD arctan2 can differ by an ulp, which matters
-        only for points within an ulp of a sector edge). NaN points give -1.
+        theta = arctan2(y, x) in numpy, r = sqrt(x^2 + y^2) and the lookup of
+        :meth:`cell_of_polar` in numba; equals :meth:`cell_of_reference` exactly. NaN points
+        give -1.
         """
         p = np.asarray(points_fixed, dtype=np.float64)
         if p.ndim < 1 or p.shape[-1] != 2:
             raise ValueError(f"points_fixed must have shape (..., 2) (x, y) in km, got shape {p.shape}")
         x = np.ascontiguousarray(p[..., 0]).ravel()
         y = np.ascontiguousarray(p[..., 1]).ravel()
+        theta = np.arctan2(y, x)
         out = np.empty(x.size, dtype=np.int64)
-        kernel = _cell_of_parallel if x.size >= PARALLEL_MIN_POINTS else _cell_of_serial
-        kernel(x, y, self.ring_edges, self.n_sectors, self.theta_origin,
-                        self.sector_width, self.sector_edges, out)
+        kernel = _lookup_xy_parallel if x.size >= PARALLEL_MIN_POINTS else _lookup_xy_serial
+        kernel(x, y, theta, self.ring_edges, self._inv_dr, self.n_sectors, self.theta_origin,
+               self.sector_width, self.sector_edges, out)
         return out.reshape(p.shape[:-1])
 
     def cell_of_reference(self, points_fixed) -> np.ndarray:
-        """Plain-numpy :meth:`cell_of` (numpy arctan2; may differ at ulps from sector edges)."""
-        p = np.asarray(points_fixed, dtype=np.float64)
-        if p.ndim < 1 or p.shape[-1] != 2:
-            raise ValueError(f"points_fixed must have shape (..., 2) (x, y) in km, got shape {p.shape}")
-        x = p[..., 0]
-        y = p[..., 1]
-        return self.cell_of_polar(np.sqrt(x * x + y * y), np.arctan2(y, x))
+        """Plain-numpy :meth:`cell_of`."""
+        return self.cell_of_polar_reference(*self._polar(points_fixed))
 
     def ring_sector(self, cell) -> tuple[np.ndarray, np.ndarray]:
         """(ring, sector) int64 of cell indices; ValueError for indices outside [0, n_cells)."""

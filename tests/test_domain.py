@@ -18,14 +18,6 @@ def xy(r, theta):
     return np.stack([np.asarray(r) * np.cos(theta), np.asarray(r) * np.sin(theta)], axis=-1)
 
 
-def libm_cell_of(grid, points):
-    """cell_of_polar of (sqrt(x^2 + y^2), math.atan2(y, x)) point by point."""
-    p = np.asarray(points, dtype=float).reshape(-1, 2)
-    r = np.sqrt(p[:, 0] * p[:, 0] + p[:, 1] * p[:, 1])
-    th = np.array([math.atan2(y, x) for x, y in p])
-    return grid.cell_of_polar(r, th)
-
-
 def test_numbering_and_per_cell_bounds():
     g = PolarGrid([R_EARTH, 10_000.0, 20_000.0, 45_000.0], n_sectors=8, theta_start=0.5)
     assert (g.n_rings, g.n_sectors, g.n_cells) == (3, 8, 24)
@@ -145,27 +137,40 @@ def test_points_map_to_a_cell_containing_them(edges, n_sectors, theta_start, u, 
     assert abs(off) <= g.sector_width / 2 + 1e-9
 
 
-def test_numba_lookup_equals_reference(fp_raise):
-    g = PolarGrid([R_EARTH, 7000.0, 9000.0, 20_000.0, 42_164.0, 45_000.0], 24, theta_start=2.5)
+@pytest.mark.parametrize("g", [
+    PolarGrid([R_EARTH, 7000.0, 9000.0, 20_000.0, 42_164.0, 45_000.0], 24, theta_start=2.5),  # bisection
+    PolarGrid.uniform(37, 24, theta_start=2.5),  # evenly spaced rings: arithmetic guess
+], ids=["uneven-rings", "even-rings"])
+def test_numba_lookup_equals_numpy_reference(g, fp_raise):
     rng = np.random.default_rng(1)
-    p = rng.uniform(-46_000, 46_000, (20_000, 2))
-    # points on sector-edge rays and ring circles
-    k = rng.integers(0, 24, 2000)
-    p[:2000] = xy(rng.uniform(R_EARTH, 45_000, 2000), g.theta_origin + k * g.sector_width)
-    p[2000:2006] = xy(g.ring_edges, 0.7)
+    n = 20_000
+    # polar: radii around the annulus, angles over many turns, edges, non-finite values
+    r = rng.uniform(0.0, 50_000.0, n)
+    th = rng.uniform(-60.0, 60.0, n)
+    k = rng.integers(-30, 30, 3000)
+    th[:3000] = g.theta_origin + k * g.sector_width          # on sector-edge rays (any turn)
+    r[3000:3000 + g.ring_edges.size] = g.ring_edges          # on ring circles
+    r[3100:3100 + g.ring_edges.size] = np.nextafter(g.ring_edges, 0)
+    th[3200:3210] = [np.nan, np.inf, -np.inf, 0.0, -0.0, TWO_PI, -TWO_PI, 2 * TWO_PI, -2 * TWO_PI, 1e300]
+    r[3210:3213] = [np.nan, np.inf, -1.0]
+    got = g.cell_of_polar(r, th)
+    np.testing.assert_array_equal(got, g.cell_of_polar_reference(r, th))
+    assert (got >= 0).mean() > 0.5 and (got == -1).any()
+    # Cartesian, including points on the sector-edge rays and ring circles
+    p = rng.uniform(-46_000, 46_000, (n, 2))
+    p[:3000] = xy(rng.uniform(R_EARTH, 45_000, 3000), g.theta_origin + k * g.sector_width)
+    p[3000:3000 + g.ring_edges.size] = xy(g.ring_edges, 0.7)
+    p[3100] = np.nan
     got = g.cell_of(p)
-    np.testing.assert_array_equal(got, libm_cell_of(g, p))
+    np.testing.assert_array_equal(got, g.cell_of_reference(p))
     many = np.tile(p, (3, 1))
     assert many.shape[0] >= PARALLEL_MIN_POINTS > p.shape[0]  # threaded and serial paths agree
     np.testing.assert_array_equal(g.cell_of(many), np.tile(got, 3))
-    # numpy's arctan2 may differ from libm's by an ulp; only points next to an edge can move
-    ref = g.cell_of_reference(p)
-    differ = np.flatnonzero(got != ref)
-    assert differ.size <= 0.1 * 2000
-    phi = np.mod(np.arctan2(p[differ, 1], p[differ, 0]) - g.theta_origin, g.sector_width)
-    assert np.all(np.minimum(phi, g.sector_width - phi) < 1e-12)
+    np.testing.assert_array_equal(g.cell_of_polar(np.tile(r, 3), np.tile(th, 3)),
+                                  np.tile(g.cell_of_polar(r, th), 3))
     assert g.cell_of(p.reshape(4, 5000, 2)).shape == (4, 5000)
     assert g.cell_of(np.array([8000.0, 1.0])).shape == ()
+    assert g.cell_of_polar(np.full((2, 3), 8000.0), 1.0).shape == (2, 3)
 
 
 @pytest.mark.parametrize("kwargs, match", [
