@@ -81,7 +81,7 @@ def run(quick: bool) -> list[Result]:
     results.append(Result(
         f"PolarGrid.cell_of, {n_p:.0e} points ({grid.n_cells} cells)", t_fast * 1e3, "ms",
         baseline=t_ref * 1e3, baseline_name="cell_of_reference (numpy)",
-        note="numba parallel; ring by bisection over non-uniform edges"))
+        note="numpy arctan2, then a numba lookup (evenly spaced rings: arithmetic guess)"))
 
     _, spos, srange, shalf = _scene(64, 1, 1, seed=2)
     t_fast = best_time(lambda: link_graph(spos, srange, shalf, R_EARTH), repeat=10)
