@@ -480,9 +480,13 @@ def _policy_inputs(logp, n_obs, J):
     n_obs = np.asarray(n_obs)
     if n_obs.shape != logp.shape[:1] or (n_obs.size and n_obs.dtype.kind not in "iu"):
         raise ValueError(f"n_obs must be integers of shape {logp.shape[:1]}; got {n_obs.dtype} {n_obs.shape}")
-    J = float(J)
-    if not np.isfinite(J) or J < 0:
-        raise ValueError(f"J must be finite and >= 0; got {J!r}")
+    J = np.asarray(J, dtype=np.float64)
+    if J.ndim == 0:
+        J = float(J)
+    elif J.shape != logp.shape[:1]:
+        raise ValueError(f"J must be a scalar or of shape {logp.shape[:1]} (one per cell); got shape {J.shape}")
+    if not np.all(np.isfinite(J)) or np.any(J < 0):
+        raise ValueError(f"J must be finite and >= 0; got {J if np.ndim(J) == 0 else 'an array with such entries'!r}")
     return logp, n_obs, J
 
 
@@ -514,7 +518,11 @@ class SequentialPolicy:
         )
 
     def wants(self, logp, likelihood, n_obs, J) -> np.ndarray:
-        """bool (M,): observe these cells this step. logp (M, K) normalised log belief."""
+        """bool (M,): observe these cells this step. logp (M, K) normalised log belief.
+
+        ``J``: the deciding sensor's uncertainty cost, a scalar or one per cell (M,) so
+        cells of several sensors sharing one likelihood go in one call.
+        """
         logp, n_obs, J = _policy_inputs(logp, n_obs, J)
         return self._observe(logp, likelihood, J)[0]
 

@@ -146,6 +146,10 @@ class Simulation:
         self.first_view = np.full(len(world.object_ids), np.nan)
         self.first_correct = np.full(len(world.object_ids), np.nan)
         self.first_correct_sensor = np.full(len(world.object_ids), -1, dtype=np.int64)
+        # sensors sharing one likelihood matrix are evaluated by their policy in one call
+        lik = world.sensors.likelihood.reshape(S, -1)
+        _, group_of = np.unique(lik, axis=0, return_inverse=True)
+        self._lik_groups = [np.flatnonzero(group_of.reshape(-1) == g) for g in range(group_of.max() + 1)]
         occ = world.sensors.occulting_radius
         self._occlusion_groups = [
             (np.flatnonzero(np.isnan(occ)), None),
@@ -167,6 +171,31 @@ class Simulation:
     def J(self) -> np.ndarray:
         """Uncertainty cost (5.17) per sensor (S,), cells counted (SEED-GUIDE note 3)."""
         return self.H.sum(axis=1) / self.H_max_total
+
+    def _policy_map(self, cells_per_sensor: list[np.ndarray], J: np.ndarray, verb: str) -> list:
+        """Call ``policy.wants`` or ``policy.decide`` on each sensor's cells, one call per likelihood group.
+
+        Returns, per sensor, the verb's result for its cells (a bool array for ``wants``, a
+        (decided, decision) pair for ``decide``).
+        """
+        w = self.world
+        N = self.N
+        out: list = [None] * self.S
+        fn = getattr(w.policy, verb)
+        for group in self._lik_groups:
+            counts = np.array([len(cells_per_sensor[s]) for s in group])
+            if not counts.sum():
+                for s in group:
+                    out[s] = (np.empty(0, bool) if verb == "wants" else (np.empty(0, bool), np.empty(0, np.int64)))
+                continue
+            flat = np.concatenate([s * N + cells_per_sensor[s] for s in group])
+            J_cells = np.repeat(J[group], counts)
+            res = fn(self.logp[flat], w.sensors.likelihood[group[0]], self.n_obs.reshape(-1)[flat], J_cells)
+            bounds = np.concatenate([[0], np.cumsum(counts)])
+            for i, s in enumerate(group):
+                lo, hi = bounds[i], bounds[i + 1]
+                out[s] = res[lo:hi] if verb == "wants" else (res[0][lo:hi], res[1][lo:hi])
+        return out
 
     def step(self, want_record: bool = False, want_beliefs: bool = False) -> StepRecord | StepMetrics:
         """Advance one step; return the full :class:`StepRecord` if asked, else the metrics."""
@@ -191,12 +220,10 @@ class Simulation:
         c_obs = _policy_c_obs(w.policy, J_before)
         logp3 = self.logp.reshape(S, N, K)
         fov_cells = [np.flatnonzero(fov[s]) for s in range(S)]
+        want = self._policy_map(fov_cells, J_before, "wants")
         obs_cells, obs_values = [], []
         for s in range(S):
-            cells = fov_cells[s]
-            if len(cells):
-                want = w.policy.wants(logp3[s, cells], w.sensors.likelihood[s], self.n_obs[s, cells], J_before[s])
-                cells = cells[want]
+            cells = fov_cells[s][want[s]] if len(fov_cells[s]) else fov_cells[s]
             values = sample_observations(w.sensors.likelihood[s], truth[cells], self.rngs[s]) if len(cells) \
                 else np.empty(0, dtype=np.int8)
             obs_cells.append(cells)
@@ -236,12 +263,12 @@ class Simulation:
         changed = np.zeros((S, N), dtype=bool)
         changed.reshape(-1)[touched] = True
         review = changed | fov
+        review_cells = [np.flatnonzero(review[s]) for s in range(S)]
+        decided = self._policy_map(review_cells, J_after, "decide")
         for s in range(S):
-            cells = np.flatnonzero(review[s])
-            if len(cells):
-                dec, choice = w.policy.decide(logp3[s, cells], w.sensors.likelihood[s], self.n_obs[s, cells], J_after[s])
-                self.decided[s, cells] = dec
-                self.decision[s, cells] = choice
+            if len(review_cells[s]):
+                self.decided[s, review_cells[s]] = decided[s][0]
+                self.decision[s, review_cells[s]] = decided[s][1]
 
         # 10. metrics and per-object outcomes
         missed, false, miscls = _error_counts(self.decided, self.decision, truth)
