@@ -68,6 +68,7 @@ class SimulationResult:
     final_decision: np.ndarray  # (S, N) int8
     final_n_obs: np.ndarray  # (S, N) observations absorbed per cell (own + fused)
     final_object_cells: np.ndarray  # (No,) cell of each object at the last step (-1 outside)
+    first_correct_by_sensor: np.ndarray  # (No, S) first time [s] each sensor decided the object's cell correctly, NaN never
     extra: dict = field(default_factory=dict)
 
     @property
@@ -146,6 +147,7 @@ class Simulation:
         self.first_view = np.full(len(world.object_ids), np.nan)
         self.first_correct = np.full(len(world.object_ids), np.nan)
         self.first_correct_sensor = np.full(len(world.object_ids), -1, dtype=np.int64)
+        self.first_correct_by = np.full((len(world.object_ids), S), np.nan)  # per object and sensor row
         # sensors sharing one likelihood matrix are evaluated by their policy in one call
         lik = world.sensors.likelihood.reshape(S, -1)
         _, group_of = np.unique(lik, axis=0, return_inverse=True)
@@ -315,6 +317,7 @@ class Simulation:
         seen = inside & fov[:, c].any(axis=0)
         self.first_view[np.isnan(self.first_view) & seen] = t
         correct = self.decided[:, c] & (self.decision[:, c] == self.world.object_labels[None, :]) & inside[None, :]
+        self.first_correct_by[correct.T & np.isnan(self.first_correct_by)] = t
         new = np.isnan(self.first_correct) & correct.any(axis=0)
         if new.any():
             self.first_correct[new] = t
@@ -393,4 +396,5 @@ def simulate(world: World, *, record=None, progress: bool = False,
         final_probabilities=probabilities(sim.logp).reshape(S, sim.N, sim.K),
         final_decided=sim.decided.copy(), final_decision=sim.decision.copy(),
         final_n_obs=sim.n_obs, final_object_cells=sim.last_object_cells.copy(),
+        first_correct_by_sensor=sim.first_correct_by.copy(),
     )
