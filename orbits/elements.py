@@ -20,7 +20,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from ._fastmath import TWO_PI_HI, TWO_PI_LO
+from ._kernels import TWO_PI_HI, TWO_PI_LO
 from ._units import strip
 from .constants import MU_EARTH
 from .kepler import kepler_residual, solve_kepler

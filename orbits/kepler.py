@@ -23,133 +23,14 @@ E(M + 2 pi k) = E(M) + 2 pi k. Rows with e outside [0, 1) or non-finite input gi
 
 from __future__ import annotations
 
-import math
-
-import numba
 import numpy as np
 
-from ._fastmath import TWO_PI_HI, TWO_PI_LO, cbrt, reduce_angle, sincos, x_minus_sin
+from ._kernels import CHECK_TOL, TWO_PI_HI, TWO_PI_LO, _fix_kernel, _solve_kernel
+from ._kernels import SMALL_E as _SMALL_E
 from ._parallel import run_kernel
 from ._units import strip
 
-__all__ = ["solve_kepler", "solve_kepler_reference", "kepler_residual"]
-
-_PI = math.pi
-_PI2 = math.pi * math.pi
-_INV_PI2_M6 = 1.0 / (_PI2 - 6.0)
-_SMALL_E = 0.25  # below this E, x - sin x is taken from its series
-CHECK_TOL = 1e-9
-"""Relative size of the last Halley step above which the safeguarded solver re-solves."""
-
-_JIT_INLINE = dict(inline="always", error_model="numpy", fastmath=False)
-_JIT_KERNEL = dict(parallel=True, error_model="numpy", fastmath=False, cache=True)
-_JIT_SERIAL = dict(error_model="numpy", fastmath=False, cache=True)
-
-
-@numba.njit(**_JIT_INLINE)
-def residual(E, s, e, am):
-    """E - e sin E - am for E in about [0, pi], given s = sin E, without cancellation."""
-    small = x_minus_sin(E) + (1.0 - e) * s - am
-    large = E - e * s - am
-    return small if E < _SMALL_E else large
-
-
-@numba.njit(**_JIT_INLINE)
-def markley_starter(am, e):
-    """Markley (1995) eqs. 5-15: E for 0 <= am <= pi, 0 <= e < 1, rel. error <= 3e-4."""
-    ome = 1.0 - e
-    alpha = (3.0 * _PI2 + 1.6 * _PI * (_PI - am) / (1.0 + e)) * _INV_PI2_M6
-    d = 3.0 * ome + alpha * e
-    q = 2.0 * alpha * d * ome - am * am
-    r = 3.0 * alpha * d * (d - 1.0 + e) * am + am * am * am
-    x = abs(r) + math.sqrt(q * q * q + r * r)
-    w = cbrt(max(x * x, 1e-300))
-    den = max(w * w + w * q + q * q, 1e-300)
-    return (2.0 * r * w + am * den) / (den * d)
-
-
-@numba.njit(**_JIT_INLINE)
-def kepler_core(am, e, check_tol):
-    """Solve E - e sin E = am for 0 <= am <= pi, 0 <= e < 1.
-
-    Returns (E, sin E, cos E, ok); ok is False when the last Halley step exceeded
-    ``check_tol * E`` (or on NaN), in which case the caller must re-solve with
-    :func:`kepler_safeguarded`. Branch-free, so loops over it vectorise.
-    """
-    E = markley_starter(am, e)
-    s, c = sincos(E)
-    f0 = residual(E, s, e, am)
-    f1 = 1.0 - e * c
-    f2 = e * s
-    E = E - f0 * f1 / (f1 * f1 - 0.5 * f0 * f2)
-    s, c = sincos(E)
-    f0 = residual(E, s, e, am)
-    f1 = 1.0 - e * c
-    f2 = e * s
-    delta = -f0 * f1 / (f1 * f1 - 0.5 * f0 * f2)
-    ok = abs(delta) <= check_tol * E
-    E = E + delta
-    # sin/cos at the corrected E to first order (|delta| <= 1e-9 E: error < 1e-18)
-    s2 = s + c * delta
-    c2 = c - s * delta
-    return E, s2, c2, ok
-
-
-@numba.njit(error_model="numpy", fastmath=False)
-def kepler_safeguarded(am, e):
-    """Robust scalar solver for 0 <= am <= pi, 0 <= e < 1 (NaN otherwise).
-
-    Newton's method kept inside the bracket [am, min(am + e, pi)], which holds the root
-    since f(am) = -e sin am <= 0 <= f(am + e); a step that would leave the bracket
-    is replaced by bisection, so convergence is guaranteed (at worst linear, 2**-200).
-    """
-    if not (am >= 0.0 and am <= _PI and e >= 0.0 and e < 1.0):
-        return math.nan
-    if am == 0.0:
-        return 0.0
-    lo = am
-    hi = min(am + e, _PI)
-    x = min(max(markley_starter(am, e), lo), hi)
-    for _ in range(200):
-        s = math.sin(x)
-        f = residual(x, s, e, am)
-        if f == 0.0:
-            return x
-        if f > 0.0:
-            hi = x
-        else:
-            lo = x
-        xn = x - f / (1.0 - e * math.cos(x))
-        if not (xn > lo and xn < hi):
-            xn = 0.5 * (lo + hi)
-        if abs(xn - x) <= 2.2e-16 * xn or hi - lo <= 4.4e-16 * hi:
-            return xn
-        x = xn
-    return x
-
-
-@numba.njit(**_JIT_KERNEL)
-def _solve_kernel(M, e, out, bad, check_tol):
-    for i in numba.prange(M.shape[0]):
-        ei = e[i]
-        Mi = M[i]
-        mr, k = reduce_angle(Mi)
-        am = min(abs(mr), _PI)
-        E, s, c, ok = kepler_core(am, ei, check_tol)
-        E = -E if mr < 0.0 else E
-        valid = (ei >= 0.0) & (ei < 1.0) & (abs(Mi) < math.inf)
-        out[i] = (E + k * TWO_PI_HI) + k * TWO_PI_LO if valid else math.nan
-        bad[i] = valid & (not ok)
-
-
-@numba.njit(**_JIT_SERIAL)
-def _fix_kernel(M, e, out, idx):
-    for j in range(idx.shape[0]):  # rare: serial
-        i = idx[j]
-        mr, k = reduce_angle(M[i])
-        E = kepler_safeguarded(min(abs(mr), _PI), e[i])
-        E = -E if mr < 0.0 else E
-        out[i] = (E + k * TWO_PI_HI) + k * TWO_PI_LO
+__all__ = ["solve_kepler", "solve_kepler_reference", "kepler_residual", "CHECK_TOL"]
 
 
 def _as_flat_pair(M, e):

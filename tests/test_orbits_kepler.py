@@ -9,7 +9,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from orbits.kepler import kepler_residual, solve_kepler, solve_kepler_reference
+from orbits._kernels import _solve_kernel, safeguarded_newton
+from orbits.kepler import CHECK_TOL, kepler_residual, solve_kepler, solve_kepler_reference
 
 SOLVERS = [solve_kepler, solve_kepler_reference]
 E_MAX = 1.0 - 1e-9
@@ -90,6 +91,30 @@ def test_fallback_path_against_mpmath():
     E = solve_kepler(M, e, check_tol=-1.0)
     ref = np.array([mp_kepler(m, ee) for m, ee in zip(M, e)])
     assert np.all(np.abs(E - ref) <= 1e-14 * np.maximum(np.abs(ref), 1e-300) + 1e-15)
+
+
+def test_safeguarded_iteration_from_any_guess():
+    """The fallback converges from a NaN, out-of-bracket or poor guess (never trusts it)."""
+    M, e = _hard_cases()
+    am = np.abs(M)
+    for x0 in (np.nan, -5.0, 100.0, 0.0, np.pi):
+        for m, ee, a in zip(M, e, am):
+            E = safeguarded_newton(a, ee, x0)
+            assert abs(E - abs(mp_kepler(m, ee))) <= 1e-14 * max(abs(E), 1e-300) + 1e-15
+    assert np.isnan(safeguarded_newton(1.0, 1.0, 1.0)) and np.isnan(safeguarded_newton(np.nan, 0.5, 1.0))
+
+
+def test_fast_path_needs_no_fallback():
+    """Starter + two Halley steps pass their own check everywhere on a dense grid
+    (e up to 1 - 1e-15, M from 1e-300 to pi), so the scalar fallback stays rare."""
+    e = np.concatenate([np.linspace(0.0, 0.999, 400), 1.0 - np.geomspace(1e-3, 1e-15, 100)])
+    M = np.concatenate([np.linspace(0.0, np.pi, 400), np.geomspace(1e-300, 1e-3, 100)])
+    Mg, eg = (a.ravel() for a in np.meshgrid(M, e))
+    out = np.empty(Mg.size)
+    bad = np.empty(Mg.size, dtype=bool)
+    _solve_kernel(Mg, eg, out, bad, CHECK_TOL)
+    assert not bad.any(), (Mg[bad][:5], eg[bad][:5])
+    assert np.max(np.abs(kepler_residual(out, eg, Mg))) <= 1e-15
 
 
 # ------------------------------------------------------------ hypothesis sweeps
