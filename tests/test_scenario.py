@@ -363,10 +363,9 @@ def test_population_same_seed_same_draw():
     for field in ("ids", "labels", "a_km", "e", "omega_rad", "anomaly_rad", "anomaly_kind"):
         np.testing.assert_array_equal(getattr(a, field), getattr(b, field))
     assert not np.array_equal(a.a_km, c.a_km)
-    # default generator: the one a run draws populations from (ssa.build)
-    build = pytest.importorskip("ssa.build")
+    # default generator: the scenario's seed
     d = s.objects_at_epoch()
-    np.testing.assert_array_equal(d.a_km, objects_at_epoch(s, build.population_rng(s.simulation.seed)).a_km)
+    np.testing.assert_array_equal(d.a_km, objects_at_epoch(s, np.random.default_rng(s.simulation.seed)).a_km)
 
 
 @pytest.mark.parametrize("pf", [0.0, 0.3, 1.0])
