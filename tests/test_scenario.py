@@ -363,9 +363,10 @@ def test_population_same_seed_same_draw():
     for field in ("ids", "labels", "a_km", "e", "omega_rad", "anomaly_rad", "anomaly_kind"):
         np.testing.assert_array_equal(getattr(a, field), getattr(b, field))
     assert not np.array_equal(a.a_km, c.a_km)
-    # default generator: the scenario's seed
+    # default generator: the one a run draws populations from (ssa.build)
+    build = pytest.importorskip("ssa.build")
     d = s.objects_at_epoch()
-    np.testing.assert_array_equal(d.a_km, objects_at_epoch(s, np.random.default_rng(s.simulation.seed)).a_km)
+    np.testing.assert_array_equal(d.a_km, objects_at_epoch(s, build.population_rng(s.simulation.seed)).a_km)
 
 
 @pytest.mark.parametrize("pf", [0.0, 0.3, 1.0])
@@ -472,12 +473,20 @@ def _kepler_E(M, e):
     return E
 
 
+def _cell_centroid(edges, ring, n_sectors, sector):
+    r0, r1 = edges[ring], edges[ring + 1]
+    half = math.pi / n_sectors
+    rc = 2 / 3 * (r1**3 - r0**3) / (r1**2 - r0**2) * math.sin(half) / half  # area centroid of the sector
+    return _xy(rc, math.degrees((2 * sector + 1) * half))
+
+
 def test_sbss_paper_space_sensor_timeline():
-    """V1's field of regard first holds O2 at ~3 h 50 min and seed cell 19's centroid at ~1 d 11 h 37 min."""
+    """V1's field of regard first holds the centroid of seed cell 59 (O2's) at ~3 h 50 min and
+    of seed cell 19 (O1's) at ~1 d 11 h 37 min (5.4.4); V1 never sees O1's cell before."""
     from astropy.time import Time
 
     s = load_scenario("sbss-paper")
-    v1, o2 = s.sensors[0], s.objects[1]
+    v1 = s.sensors[0]
     theta0 = Time(s.simulation.epoch, scale="utc").earth_rotation_angle(0.0).rad
     t = np.arange(s.n_steps) * s.simulation.step_s
     kind, M0 = v1.anomaly
@@ -489,16 +498,15 @@ def test_sbss_paper_space_sensor_timeline():
     ang = np.arctan2(y, x) + v1.omega - (theta0 + 2 * math.pi / SIDEREAL_DAY * t)  # fixed-frame polar angle
     r = np.hypot(x, y)
     pos = np.stack([r * np.cos(ang), r * np.sin(ang)], axis=-1)
-    # area centroid of seed cell 19 = ring 8, sector 1
-    r0, r1 = s.domain.edges[8], s.domain.edges[9]
-    a0, a1 = math.radians(30), math.radians(60)
-    rc = 2 / 3 * (r1**3 - r0**3) / (r1**2 - r0**2) * math.sin((a1 - a0) / 2) / ((a1 - a0) / 2)
-    c19 = _xy(rc, 45.0)
     fr = v1.field_of_regard
-    first_o2 = next(tk for tk, p in zip(t, pos) if _in_for(p, _xy(o2.a_km, o2.longitude_deg), fr.range_km, fr.half_angle_deg))
-    first_19 = next(tk for tk, p in zip(t, pos) if _in_for(p, c19, fr.range_km, fr.half_angle_deg))
-    assert abs(first_o2 - (3 * 3600 + 50 * 60)) <= 120
-    assert abs(first_19 - (86400 + 11 * 3600 + 37 * 60)) <= 120
+    c19 = _cell_centroid(s.domain.edges, 8, 12, 1)
+    c59 = _cell_centroid(s.domain.edges, 8, 12, 5)
+
+    def first(point):
+        return next(tk for tk, p in zip(t, pos) if _in_for(p, point, fr.range_km, fr.half_angle_deg))
+
+    assert abs(first(c59) - (3 * 3600 + 50 * 60)) <= 120
+    assert abs(first(c19) - (86400 + 11 * 3600 + 37 * 60)) <= 120
 
 
 def test_geo_belt():

@@ -39,12 +39,14 @@ class ObjectsAtEpoch:
 def objects_at_epoch(scenario, rng: np.random.Generator | None = None) -> ObjectsAtEpoch:
     """Expand explicit objects and populations into arrays.
 
-    Populations are drawn from ``rng`` (default: ``numpy.random.default_rng(simulation.seed)``),
-    in file order; for each population, in this order: classes (``rng.random(count) <
+    Populations are drawn from ``rng`` (default: the generator a run uses,
+    ``ssa.build.population_rng(simulation.seed)``), in file order; for each population, in this order: classes (``rng.random(count) <
     P(F)`` gives F), then a, e, omega, anomaly, each ``rng.uniform(low, high, count)``.
     """
     if rng is None:
-        rng = np.random.default_rng(scenario.simulation.seed)
+        from ssa.build import population_rng
+
+        rng = population_rng(scenario.simulation.seed)
     ids, labels, a, e, omega, kind, anom, pop = [], [], [], [], [], [], [], []
     for o in scenario.objects:
         k, v = o.anomaly
