@@ -534,3 +534,17 @@ def test_leo_meo_mix_regimes():
     assert np.sum(np.abs(objs.a_km - R_GEO) < 1.0) >= 5  # GEO
     assert np.sum(objs.e > 0.5) >= 1  # HEO
     assert np.all(objs.a_km * (1 - objs.e) > R_EARTH)
+
+
+def test_docs_examples_are_valid():
+    """The TOML blocks of docs/scenario.md: the first is a whole scenario, the others fragments of one."""
+    import re
+
+    doc = (Path(__file__).resolve().parents[1] / "docs" / "scenario.md").read_text()
+    blocks = re.findall(r"```toml\n(.*?)```", doc, flags=re.S)
+    assert len(blocks) == 3
+    whole = parse_scenario(blocks[0])
+    assert whole.n_cells == 24 and whole.sensors[0].display_name == "ground-1"
+    grid_text = blocks[0].replace("[domain]\nn_rings = 4\nn_sectors = 6\n", "")
+    s = parse_scenario(grid_text + blocks[1] + blocks[2])
+    assert s.n_cells == 5 * 72 and s.n_objects == 41 and len(s.sensors) == 2
