@@ -60,7 +60,7 @@ def parse_scenario(text: str, source: str = "<string>") -> Scenario:
     scenario = validate_data(data, source)
     scenario._source_text = text
     for message in scenario.warnings:
-        warnings.warn(ScenarioWarning(f"scenario {source}: {message}"), stacklevel=3)
+        warnings.warn(ScenarioWarning(f"scenario {source}: {message}"), stacklevel=2)
     return scenario
 
 

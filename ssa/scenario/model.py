@@ -28,7 +28,7 @@ from pydantic import (
 )
 
 from orbits.constants import R_EARTH, SIDEREAL_DAY
-from ssa.scenario._problems import problem, FieldProblem, NO_VALUE
+from ssa.scenario._problems import FieldProblem, problem
 
 #: altitude of the seed's domain top (5.4.4) [km]
 SEED_DOMAIN_ALTITUDE_KM = 43629.0
@@ -77,7 +77,7 @@ def _matrix_rows_sum_to_one(rows: list[list[float]]) -> list[list[float]]:
 
 def _sorted_pair(pair: list[float]) -> list[float]:
     if pair[0] > pair[1]:
-        raise ValueError(f"expected [low, high] with low <= high")
+        raise ValueError("expected [low, high] with low <= high")
     return pair
 
 
