@@ -214,6 +214,12 @@ class Simulation:
         obj_cells = w.grid.cell_of(obj_fixed) if len(r_o) else np.empty(0, dtype=np.int64)
         truth, shared = truth_of_cells(obj_cells, w.object_ids, w.object_labels, N)
 
+        # 3b. belief prediction (a non-identity transition model, issue 7): every map moves
+        predicted = w.transition_model is not None and self.k > 0
+        if predicted:
+            w.transition_model.predict(self.logp)
+            self.H = entropy(self.logp).reshape(S, N)
+
         # 4. fields of regard
         fov = self.fields_of_regard(sen_fixed)
 
@@ -264,6 +270,9 @@ class Simulation:
         J_after = self.J()
         changed = np.zeros((S, N), dtype=bool)
         changed.reshape(-1)[touched] = True
+        if predicted:  # every cell's belief moved: all deltas recorded, all decisions reviewed
+            touched = np.arange(S * N)
+            changed[:] = True
         review = changed | fov
         review_cells = [np.flatnonzero(review[s]) for s in range(S)]
         decided = self._policy_map(review_cells, J_after, "decide")

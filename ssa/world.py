@@ -77,7 +77,8 @@ class World:
     seed: int
     keyframe_every: int = 100
     flush_seconds: float = 2.0
-    transition: str = "identity"
+    transition: str = "identity"  # name of the belief transition model, as recorded
+    transition_model: object | None = None  # None (identity) or an object with predict(logp (S*N, K)) in place
     metadata: dict[str, str] = field(default_factory=dict)
 
     @property
