@@ -6,7 +6,8 @@ inlines; keeping every jitted function here means an edit anywhere recompiles al
 
 Layout choices that keep LLVM vectorising the hot loops (checked with ``inspect_asm``):
 - the math is branch-free: ``sincos``, ``cbrt`` and ``x_minus_sin`` below replace the
-  libm calls (``math.sin``, ``np.cbrt``) that would stop the vectoriser;
+  libm calls (``math.sin``, ``np.cbrt``) that would stop the vectoriser (``cbrt``
+  reads the exponent through an LLVM bitcast intrinsic);
 - outputs are component-major buffers (2, N) or (2, N, T): interleaved (N, 2) stores
   defeat the vectoriser; callers hand out (N, 2) / (N, T, 2) views;
 - each hot loop is a ``prange`` loop itself: numba compiles a parfor body with
@@ -19,7 +20,7 @@ Layout choices that keep LLVM vectorising the hot loops (checked with ``inspect_
 
 Helpers are tested against numpy / mpmath in ``tests/test_orbits_fastmath.py``
 (``sincos`` within 1 ulp or 1e-25 absolute on [-2 pi, 2 pi], ``cbrt`` within 1e-15
-relative on [2**-192, 2**48)); the kernels in ``tests/test_orbits_kepler.py`` and
+relative over the normal range); the kernels in ``tests/test_orbits_kepler.py`` and
 ``tests/test_orbits_population.py``.
 """
 
@@ -28,6 +29,9 @@ from __future__ import annotations
 import math
 
 import numba
+from llvmlite import ir
+from numba import types
+from numba.extending import intrinsic
 
 _JIT_INLINE = dict(inline="always", error_model="numpy", fastmath=False)
 _JIT_KERNEL = dict(parallel=True, error_model="numpy", fastmath=False, cache=True)
@@ -86,54 +90,50 @@ def sincos(x):
     return s, c
 
 
+@intrinsic
+def _f64_bits(typingctx, x):
+    """The IEEE-754 bits of a float64 as an int64 (an LLVM bitcast; vectorises)."""
+    if x != types.float64:
+        return None
+
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], ir.IntType(64))
+
+    return types.int64(types.float64), codegen
+
+
+@intrinsic
+def _bits_f64(typingctx, b):
+    """The float64 with IEEE-754 bits b (int64)."""
+    if b != types.int64:
+        return None
+
+    def codegen(context, builder, signature, args):
+        return builder.bitcast(args[0], ir.DoubleType())
+
+    return types.float64(types.int64), codegen
+
+
+_MANTISSA = 0x000FFFFFFFFFFFFF
+
+
 @numba.njit(**_JIT_INLINE)
 def cbrt(x):
-    """Cube root of x > 0, within 1e-15 relative for 2**-192 <= x < 2**48.
+    """Cube root of a positive normal float64, within 1e-15 relative.
 
-    Exact power-of-8 scaling by selects to [1, 8), a cubic seed of x**(-1/3) (3 %
-    error), four division-free Newton steps for the inverse cube root (quadratic
-    convergence), then cbrt = x * y**2. Outside the range the result is approximate:
-    callers that need it exact must check (the Kepler kernel checks its residual, and
-    Markley's starter needs about 2**-137 <= x < 2**27 for 0 <= e < 1).
+    x = m 2**(3q) with m in [1, 8) taken from the exponent bits, a cubic seed of
+    m**(-1/3) (3 % error), four division-free Newton steps for the inverse cube root
+    (quadratic convergence), cbrt = m y**2 2**q. Zero, subnormal, inf or NaN input
+    gives a meaningless result (the Kepler starter clamps its argument to >= 1e-300).
     """
-    sc = 1.0
-    if x < 2.0**-96:
-        x *= 2.0**96
-        sc *= 2.0**-32
-    if x < 2.0**-48:
-        x *= 2.0**48
-        sc *= 2.0**-16
-    if x < 2.0**-24:
-        x *= 2.0**24
-        sc *= 2.0**-8
-    if x < 2.0**-12:
-        x *= 2.0**12
-        sc *= 2.0**-4
-    if x < 2.0**-6:
-        x *= 2.0**6
-        sc *= 2.0**-2
-    if x < 2.0**-3:
-        x *= 2.0**3
-        sc *= 0.5
-    if x < 1.0:
-        x *= 8.0
-        sc *= 0.5
-    if x >= 2.0**24:
-        x *= 2.0**-24
-        sc *= 2.0**8
-    if x >= 2.0**12:
-        x *= 2.0**-12
-        sc *= 2.0**4
-    if x >= 2.0**6:
-        x *= 2.0**-6
-        sc *= 2.0**2
-    if x >= 8.0:
-        x *= 0.125
-        sc *= 2.0
-    y = 1.19993887 + x * (-0.26984972 + x * (0.04030059 - 0.00221125 * x))
+    b = _f64_bits(x)
+    ex = ((b >> 52) & 0x7FF) - 1023
+    q = ex // 3
+    m = _bits_f64((b & _MANTISSA) | ((1023 + ex - 3 * q) << 52))
+    y = 1.19993887 + m * (-0.26984972 + m * (0.04030059 - 0.00221125 * m))
     for _ in range(4):
-        y = y * (4.0 - x * y * y * y) * (1.0 / 3.0)
-    return x * y * y * sc
+        y = y * (4.0 - m * y * y * y) * (1.0 / 3.0)
+    return m * y * y * _bits_f64((q + 1023) << 52)
 
 
 _X3 = 1.0 / 6.0
@@ -168,7 +168,7 @@ _PI2 = math.pi * math.pi
 _INV_PI2_M6 = 1.0 / (_PI2 - 6.0)
 SMALL_E = 0.25  # below this E, x - sin x is taken from its series
 CHECK_TOL = 1e-9
-"""Relative size of the last Halley step above which the safeguarded solver re-solves."""
+"""Relative size of the last (Newton) step above which the safeguarded solver re-solves."""
 
 
 @numba.njit(**_JIT_INLINE)
@@ -197,22 +197,28 @@ def markley_starter(am, e):
 def kepler_core(am, e, check_tol):
     """Solve E - e sin E = am for 0 <= am <= pi, 0 <= e < 1.
 
-    Returns (E, sin E, cos E, ok); ok is False when the last Halley step exceeded
-    ``check_tol * E`` (or on NaN), in which case the caller must re-solve with
-    :func:`kepler_safeguarded`. Branch-free, so loops over it vectorise.
+    Markley's starter, a Halley step, then a Newton step; sin and cos are evaluated
+    once, at the starter, and carried along by the rotation formulas (Taylor series of
+    sin/cos of the step to 7th order: error < 1e-26 while the first step is < 2e-3;
+    Markley's starter is within 4.4e-4 of the root). Returns (E, sin E, cos E, ok);
+    ok is False when the first step exceeded 2e-3 or the last one ``check_tol * E``
+    (or on NaN): the caller must then re-solve with :func:`kepler_safeguarded`.
+    Branch-free, so loops over it vectorise.
     """
     E = markley_starter(am, e)
     s, c = sincos(E)
     f0 = residual(E, s, e, am)
     f1 = 1.0 - e * c
     f2 = e * s
-    E = E - f0 * f1 / (f1 * f1 - 0.5 * f0 * f2)
-    s, c = sincos(E)
+    d1 = -f0 * f1 / (f1 * f1 - 0.5 * f0 * f2)
+    E = E + d1
+    z = d1 * d1
+    cd = 1.0 - z * (0.5 - z * (1.0 / 24.0 - z * (1.0 / 720.0)))
+    sd = d1 * (1.0 - z * (1.0 / 6.0 - z * (1.0 / 120.0 - z * (1.0 / 5040.0))))
+    s, c = s * cd + c * sd, c * cd - s * sd
     f0 = residual(E, s, e, am)
-    f1 = 1.0 - e * c
-    f2 = e * s
-    delta = -f0 * f1 / (f1 * f1 - 0.5 * f0 * f2)
-    ok = abs(delta) <= check_tol * E
+    delta = -f0 / (1.0 - e * c)
+    ok = (abs(d1) <= 2e-3) & (abs(delta) <= check_tol * E)
     E = E + delta
     # sin/cos at the corrected E to first order (|delta| <= 1e-9 E: error < 1e-18)
     s2 = s + c * delta

@@ -63,7 +63,7 @@ def test_sincos_against_mpmath_on_quadrant_boundaries():
 
 
 def test_cbrt_relative_error(fp_raise):
-    x = np.concatenate([np.geomspace(1e-55, 2.8e14, 200_001), [1.0, 8.0, 0.125, 27.0, 2.0**-190, 2.0**48 * 0.999]])
+    x = np.concatenate([np.geomspace(1e-307, 1e307, 400_001), [1.0, 8.0, 0.125, 27.0, 2.0**-1022, np.finfo(float).max]])
     assert np.all(np.abs(_cbrt_all(x) / np.cbrt(x) - 1.0) <= 1e-15)
 
 
