@@ -73,6 +73,22 @@ def run(quick: bool) -> list[Result]:
         )
     )
 
+    # the same, reusing the output buffers (no allocation / first-touch page faults)
+    buffers = pop.propagate(12_345.6)
+    reuse = best_time(lambda: pop.propagate(12_345.6, out=buffers), repeat=5) / n * 1e9
+    out.append(
+        Result(
+            name=f"propagate N = {n:.0e} to one time, out= buffers",
+            value=reuse,
+            unit="ns/object",
+            baseline=both,
+            baseline_name="fresh output arrays",
+            goal=f"<= {GOAL_NS:.0f} ns/object" if n >= 10**6 else "",
+            met=(reuse <= GOAL_NS) if n >= 10**6 else None,
+            note=NOTE,
+        )
+    )
+
     # N orbits x T times
     nn, tt = (10**3, 10**2) if quick else (10**3, 10**3)
     pop = _population(nn, rng)

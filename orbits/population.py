@@ -12,6 +12,8 @@ planar Earth-centred inertial. Shapes: t scalar -> (N, 2); t of shape (T,) -> (N
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from . import _propagate
@@ -182,6 +184,10 @@ class OrbitPopulation:
 
     # ------------------------------------------------------------- propagation
     def _dt(self, t):
+        if type(t) is float or type(t) is int:  # fast path for the simulation loop
+            if not math.isfinite(t):
+                raise ValueError(f"t = {t}: expected finite times [s]")
+            return np.float64(t - self._t0)
         t = strip(t, "s", "t")
         if t.ndim > 1:
             raise ValueError(f"t must be a scalar or a 1-D array of times [s], got shape {t.shape}")
