@@ -1,0 +1,190 @@
+"""``ssa-sim montecarlo``: R runs of a scenario per sweep point, in parallel; tables and a plot.
+
+Calls :func:`ssa.study.plan_study` and :func:`ssa.study.run_plan`. Exit codes: 0 all
+runs finished; 2 bad input (nothing is run or written); 3 the study finished but some
+runs failed (their rows, with seed and error, are in the outputs and listed on stderr);
+130 interrupted (nothing written).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+from pathlib import Path
+
+from ssa.errors import InputError
+
+EXIT_RUNS_FAILED = 3
+DEFAULT_METRICS = ("missed", "false", "misclassified", "observations")
+PLOT_FORMATS = (".png", ".pdf", ".svg")
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "montecarlo",
+        help="Monte Carlo runs and parameter sweeps of a scenario",
+        description="Run a scenario R times per sweep point (seeds from one master seed), on a local process "
+        "pool (default: all cores), a Dask cluster or in this process; print per-point means with 95%% "
+        "intervals and write the per-run table. See docs/montecarlo.md.",
+        epilog="Exit status: 0 ok; 2 bad input (nothing run or written); 3 some runs failed (the study "
+        "finished the rest; failed rows carry status=failed, the seed and the error); 130 interrupted.",
+    )
+    p.add_argument("scenario", help="scenario TOML file or built-in name (see `ssa-sim scenarios`)")
+    p.add_argument("--runs", "-n", type=int, required=True, metavar="R", help="runs per sweep point")
+    p.add_argument("--sweep", action="append", default=[], metavar="PATH=V1,V2,...",
+                   help="sweep a scenario field by dotted path (repeat for a cartesian product), e.g. "
+                   "decision.gamma=0.01,0.05 or sensors[0].field_of_regard.range_km=1e4,2e4 or sensors.count=2,3,5 "
+                   "(keep the first n sensors)")
+    eng = p.add_argument_group("engine (at most one; default: a process pool on all cores)")
+    eng.add_argument("--workers", "-j", type=int, metavar="K", help="local process pool with K workers")
+    eng.add_argument("--scheduler", metavar="ADDR", help="an existing Dask scheduler, e.g. tcp://10.0.0.5:8786")
+    eng.add_argument("--dask-local", type=int, metavar="N", help="a Dask LocalCluster of N worker processes on 127.0.0.1")
+    eng.add_argument("--serial", action="store_true", help="run in this process, one run after another")
+    p.add_argument("--duration", type=float, metavar="S", help="override simulation.duration_s [s]")
+    p.add_argument("--step", type=float, metavar="S", help="override simulation.step_s [s]")
+    p.add_argument("--seed", type=int, metavar="N", help="master seed (default: the scenario's simulation.seed)")
+    p.add_argument("--independent-seeds", action="store_true",
+                   help="a different seed for every (point, run) instead of the same R seeds at every point")
+    p.add_argument("-o", "--output", metavar="FILE", help="per-run table: .csv, or .parquet (needs pyarrow)")
+    p.add_argument("--summary", metavar="FILE", help="per-point aggregates (mean, std, interval): .csv or .parquet")
+    p.add_argument("--series", metavar="FILE", help="J(t) per run in long format: .csv or .parquet")
+    p.add_argument("--series-points", type=int, default=200, metavar="N", help="samples of J(t) per run (default 200)")
+    p.add_argument("--plot", metavar="OUT.png", help="plot the metrics against the first swept parameter (png/pdf/svg)")
+    p.add_argument("--plot-x", metavar="PATH", help="swept parameter on the plot's x axis (default: the first sweep)")
+    p.add_argument("--metric", action="append", default=None, metavar="NAME",
+                   help=f"metric to print and plot (repeatable; default {', '.join(DEFAULT_METRICS)})")
+    p.add_argument("--ci", choices=("t", "bootstrap"), default="t", help="95%% interval of the mean (default t)")
+    p.add_argument("--record-dir", metavar="DIR", help="write every run's MCAP recording into DIR")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=run)
+
+
+def _out_path(flag: str, value: str | None, suffixes: tuple[str, ...]) -> Path | None:
+    if value is None:
+        return None
+    path = Path(value)
+    if path.suffix.lower() not in suffixes:
+        raise InputError(f"{flag}: {value!r}: expected a file name ending in {' or '.join(suffixes)}")
+    if path.is_dir():
+        raise InputError(f"{flag}: {value!r} is a directory; expected a file name")
+    parent = path.parent if str(path.parent) else Path(".")
+    if not parent.is_dir():
+        raise InputError(f"{flag}: {value!r}: directory {str(parent)!r} does not exist")
+    if not os.access(parent, os.W_OK):
+        raise InputError(f"{flag}: {value!r}: directory {str(parent)!r} is not writable")
+    if path.suffix.lower() == ".parquet":
+        from ssa.study.table import parquet_modules
+
+        try:
+            parquet_modules()
+        except ImportError as exc:
+            raise InputError(f"{flag}: {value!r}: {exc}") from None
+    return path
+
+
+def _fmt(x: float) -> str:
+    if not math.isfinite(x):
+        return "-"
+    if x == 0:
+        return "0"
+    if abs(x) >= 1e5 or abs(x) < 1e-3:
+        return f"{x:.3e}"
+    return f"{x:.4g}"
+
+
+def format_aggregate(agg, sweep_paths: list[str], metrics: list[str]) -> str:
+    """Markdown table: one row per point, each metric as ``mean [lo, hi]``."""
+    head = ["point", *sweep_paths, "runs", "failed", *metrics]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for i in range(len(agg)):
+        cells = [str(agg["point"][i]), *(str(agg[p][i]) for p in sweep_paths), str(agg["runs"][i]), str(agg["failed"][i])]
+        for m in metrics:
+            mean, lo, hi = agg[f"{m}_mean"][i], agg[f"{m}_lo"][i], agg[f"{m}_hi"][i]
+            n = int(agg[f"{m}_n"][i])
+            text = _fmt(mean) + (f" [{_fmt(lo)}, {_fmt(hi)}]" if math.isfinite(lo) else "")
+            if n < agg["runs"][i] - agg["failed"][i]:
+                text += f" (n={n})"
+            cells.append(text)
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines)
+
+
+def run(args) -> int:
+    from ssa.scenario import load_scenario
+    from ssa.study import make_engine, plan_study, plot_metric, run_plan
+
+    if args.runs < 1:
+        raise InputError(f"--runs must be a positive integer; got {args.runs}")
+    if args.seed is not None and args.seed < 0:
+        raise InputError(f"--seed must be >= 0; got {args.seed}")
+    if args.series_points < 1:
+        raise InputError(f"--series-points must be a positive integer; got {args.series_points}")
+    engine = make_engine(workers=args.workers, scheduler=args.scheduler, dask_local=args.dask_local,
+                         serial=args.serial)
+    if engine.kind == "dask":
+        try:
+            import distributed  # noqa: F401
+        except ImportError:
+            flag = "--scheduler" if args.scheduler else "--dask-local"
+            raise InputError(f"{flag}: needs the Dask 'distributed' package (pip install 'ssa-sim[dask]' or "
+                             "pip install distributed)") from None
+    outputs = {
+        "--output": _out_path("--output", args.output, (".csv", ".parquet")),
+        "--summary": _out_path("--summary", args.summary, (".csv", ".parquet")),
+        "--series": _out_path("--series", args.series, (".csv", ".parquet")),
+        "--plot": _out_path("--plot", args.plot, PLOT_FORMATS),
+    }
+    given = {flag: p.resolve() for flag, p in outputs.items() if p is not None}
+    if len(set(given.values())) != len(given):
+        raise InputError(f"{', '.join(given)}: output files must be distinct")
+
+    scenario = load_scenario(args.scenario)
+    scenario = scenario.with_overrides(duration_s=args.duration, step_s=args.step)
+    plan = plan_study(scenario, args.runs, args.sweep, master_seed=args.seed,
+                      common_seeds=not args.independent_seeds, record_dir=args.record_dir,
+                      series_points=args.series_points if args.series else 0)
+    metrics = args.metric or list(DEFAULT_METRICS)
+    unknown = [m for m in metrics if m not in plan.columns]
+    if unknown:
+        raise InputError(f"--metric {unknown[0]!r}: unknown metric; expected one of {', '.join(plan.columns)}")
+    plot_x = args.plot_x
+    if plot_x is not None and plot_x not in plan.sweep_paths:
+        raise InputError(f"--plot-x {plot_x!r}: not a swept path; expected one of {plan.sweep_paths or '(no sweeps)'}")
+    if plot_x is None and plan.sweep_paths:
+        plot_x = plan.sweep_paths[0]
+
+    progress = not args.quiet and sys.stderr.isatty()
+    print(f"{plan.scenario_name}: {plan.n_points} point(s) x {plan.runs} run(s) = {len(plan.tasks)} runs, "
+          f"master seed {plan.master_seed}, on {engine.describe(len(plan.tasks))}", file=sys.stderr)
+    res = run_plan(plan, engine, progress=progress)
+    agg = res.aggregate(method=args.ci)
+
+    if outputs["--output"] is not None:
+        res.table.write(outputs["--output"])
+    if outputs["--summary"] is not None:
+        agg.write(outputs["--summary"])
+    if outputs["--series"] is not None and res.series is not None:
+        res.series.write(outputs["--series"])
+    if outputs["--plot"] is not None:
+        plot_metric(agg, metrics, plot_x, outputs["--plot"], title=f"{plan.scenario_name}",
+                    level_label="95 % interval" + (" (bootstrap)" if args.ci == "bootstrap" else " (t)"))
+    for flag, path in outputs.items():
+        if path is not None:
+            print(f"wrote {path}", file=sys.stderr)
+
+    print(format_aggregate(agg, plan.sweep_paths, metrics))
+    ov = res.overhead()
+    if ov:
+        print(f"\n{ov['runs']} runs in {ov['wall_s']:.1f} s wall on {ov['workers']} worker(s); "
+              f"mean simulate time {ov['simulate_mean_s']:.2f} s per run")
+    if res.n_failed:
+        f = res.failed
+        print(f"ssa-sim: {res.n_failed} of {len(res.table)} runs failed:", file=sys.stderr)
+        for i in range(len(f)):
+            sweep = ", ".join(f"{p}={f[p][i]}" for p in plan.sweep_paths)
+            print(f"  point {f['point'][i]} run {f['run'][i]} seed {f['seed'][i]}" + (f" ({sweep})" if sweep else "")
+                  + f": {f['error'][i]}", file=sys.stderr)
+        return EXIT_RUNS_FAILED
+    return 0

@@ -1,0 +1,282 @@
+"""Where a study's tasks run: in this process, a local process pool, or a Dask cluster.
+
+:func:`run_tasks` maps a module-level function over picklable items on an
+:class:`Engine` and returns one :class:`TaskOutcome` per item **in item order**,
+whatever the engine, the number of workers and the order of completion. A task that
+raises is reported (``ok=False``, the error text and traceback) and the others go on.
+
+- ``Engine.serial()``: a loop in this process (debugging, tiny studies).
+- ``Engine.process(K)``: ``concurrent.futures.ProcessPoolExecutor`` with K workers and
+  the ``forkserver`` start method (``spawn`` if unavailable). Not ``fork``: a forked
+  child of a process whose numba threading layer or other threads are running can hang.
+  The fork server preloads ``ssa.study.runs`` so each worker starts with the simulator
+  imported (see docs/montecarlo.md for the measured start-up times).
+- ``Engine.dask(address)``: an existing ``distributed`` scheduler; ``Engine.dask_local(N)``
+  a ``LocalCluster(n_workers=N, processes=True, threads_per_worker=1)`` on 127.0.0.1
+  with the dashboard off, closed afterwards. Needs the ``distributed`` package.
+
+Every worker runs one task at a time with numba limited to one thread (parallelism
+comes from the workers), and first calls the ``warm`` function once (e.g. a two-step
+run that loads the numba caches), so the first task does not pay for it.
+"""
+
+from __future__ import annotations
+
+import os
+import socket
+import sys
+import time
+import traceback
+import uuid
+from dataclasses import dataclass
+from typing import Any, Callable, Iterable
+
+from ssa.errors import InputError
+
+#: modules the fork server imports once, so workers start with them loaded
+PRELOAD = ["ssa.study.runs", "ssa.simulation", "ssa.build", "ssa.scenario"]
+
+
+@dataclass(frozen=True)
+class Engine:
+    """How to run tasks: ``kind`` "serial", "process" or "dask"."""
+
+    kind: str
+    workers: int | None = None  # process: pool size (None: all cores); dask-local: n_workers
+    address: str | None = None  # dask: scheduler address; None with kind "dask": a LocalCluster
+    start_method: str = "forkserver"  # process pools only
+
+    @classmethod
+    def serial(cls) -> Engine:
+        return cls("serial")
+
+    @classmethod
+    def process(cls, workers: int | None = None, start_method: str = "forkserver") -> Engine:
+        _check_workers("workers", workers)
+        if start_method not in ("forkserver", "spawn", "fork"):
+            raise ValueError(f"start_method must be 'forkserver', 'spawn' or 'fork'; got {start_method!r}")
+        return cls("process", workers=workers, start_method=start_method)
+
+    @classmethod
+    def dask(cls, address: str) -> Engine:
+        if not isinstance(address, str) or not address.strip():
+            raise InputError(f"--scheduler: expected a scheduler address such as tcp://10.0.0.5:8786; got {address!r}")
+        return cls("dask", address=address.strip())
+
+    @classmethod
+    def dask_local(cls, workers: int) -> Engine:
+        _check_workers("--dask-local", workers)
+        if workers is None:
+            raise InputError("--dask-local: expected a number of workers >= 1")
+        return cls("dask", workers=workers)
+
+    def describe(self, n_tasks: int | None = None) -> str:
+        if self.kind == "serial":
+            return "serial (this process)"
+        if self.kind == "process":
+            k = self.pool_size(n_tasks)
+            return f"process pool, {k} worker{'s' if k != 1 else ''} ({self.start_method})"
+        if self.address:
+            return f"dask scheduler {self.address}"
+        return f"dask LocalCluster, {self.workers} worker{'s' if self.workers != 1 else ''} on 127.0.0.1"
+
+    def pool_size(self, n_tasks: int | None = None) -> int:
+        k = self.workers if self.workers is not None else available_cores()
+        return max(1, min(k, n_tasks)) if n_tasks else k
+
+
+def available_cores() -> int:
+    """Cores this process may use (its CPU affinity), at least 1."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except (AttributeError, OSError):
+        return max(1, os.cpu_count() or 1)
+
+
+def _check_workers(flag: str, n) -> None:
+    if n is None:
+        return
+    if isinstance(n, bool) or not isinstance(n, int) or n < 1:
+        raise InputError(f"{flag} must be a positive integer; got {n!r}")
+
+
+def make_engine(workers: int | None = None, scheduler: str | None = None, dask_local: int | None = None,
+                serial: bool = False) -> Engine:
+    """The engine of the CLI flags ``--workers K | --scheduler ADDR | --dask-local N | --serial``
+    (at most one; none: a process pool on all cores)."""
+    given = [f for f, v in (("--workers", workers), ("--scheduler", scheduler), ("--dask-local", dask_local),
+                            ("--serial", serial or None)) if v is not None]
+    if len(given) > 1:
+        raise InputError(f"{given[0]} and {given[1]}: give at most one of --workers, --scheduler, --dask-local, "
+                         "--serial")
+    _check_workers("--workers", workers)
+    if serial:
+        return Engine.serial()
+    if scheduler is not None:
+        return Engine.dask(scheduler)
+    if dask_local is not None:
+        return Engine.dask_local(dask_local)
+    return Engine.process(workers)
+
+
+@dataclass
+class TaskOutcome:
+    """One task's result: its value, or the error it raised (``ok=False``)."""
+
+    index: int
+    ok: bool
+    value: Any = None
+    error: str = ""  # "ExceptionType: message" ("" when ok)
+    traceback: str = ""
+    worker: str = ""  # host:pid of the worker process
+    t_start: float = float("nan")  # time.time() in the worker [s]
+    t_end: float = float("nan")
+
+    @property
+    def duration_s(self) -> float:
+        return self.t_end - self.t_start
+
+
+@dataclass
+class EngineReport:
+    """Wall-clock facts of a :func:`run_tasks` call, for overhead figures [s]."""
+
+    engine: str
+    workers: int  # worker processes used (1 for serial)
+    wall_s: float  # from the call until the last outcome arrived (start-up and shut-down included)
+    first_start_s: float  # from the call until the first task began in a worker (start-up, warm-up)
+    span_s: float  # from the first task's start to the last task's end (worker clocks)
+    busy_s: float  # sum of the task durations in the workers
+
+    @property
+    def overhead(self) -> float:
+        """Steady-state overhead: (workers x span - busy) / busy (0 = workers never idle
+        between tasks and nothing but the tasks ran)."""
+        return (self.workers * self.span_s - self.busy_s) / self.busy_s if self.busy_s > 0 else float("nan")
+
+
+def _guarded(fn: Callable, index: int, item) -> TaskOutcome:
+    t0 = time.time()
+    where = f"{socket.gethostname()}:{os.getpid()}"
+    try:
+        value = fn(item)
+    except Exception as exc:  # noqa: BLE001 - reported per task, the study goes on
+        return TaskOutcome(index, False, None, f"{type(exc).__name__}: {exc}", traceback.format_exc(), where,
+                           t0, time.time())
+    return TaskOutcome(index, True, value, "", "", where, t0, time.time())
+
+
+def init_worker(warm: tuple[Callable, tuple] | None) -> None:
+    """Per worker process: numba on one thread, then the warm-up call (errors ignored:
+    the first task then pays for the compilation or reports the real error)."""
+    try:
+        import numba
+
+        numba.set_num_threads(1)
+    except Exception:  # noqa: BLE001
+        pass
+    if warm is not None:
+        fn, args = warm
+        try:
+            fn(*args)
+        except Exception:  # noqa: BLE001
+            pass
+
+
+def _failed(index: int, exc: BaseException) -> TaskOutcome:
+    return TaskOutcome(index, False, None, f"{type(exc).__name__}: {exc}",
+                       "".join(traceback.format_exception(exc)))
+
+
+def _progress_bar(total: int, progress: bool, desc: str):
+    if not progress:
+        return None
+    from tqdm import tqdm
+
+    return tqdm(total=total, unit="run", desc=desc, dynamic_ncols=True, file=sys.stderr)
+
+
+def run_tasks(fn: Callable, items: Iterable, engine: Engine | None = None, *,
+              warm: tuple[Callable, tuple] | None = None, progress: bool = False,
+              desc: str = "runs") -> tuple[list[TaskOutcome], EngineReport]:
+    """Run ``fn(item)`` for every item on ``engine`` (default: a process pool on all cores).
+
+    ``fn`` and ``warm = (function, args)`` must be importable module-level functions and
+    items picklable (process and dask engines). Returns the outcomes in item order and an
+    :class:`EngineReport`. ``progress``: a tqdm bar on stderr as tasks complete.
+    """
+    items = list(items)
+    engine = engine or Engine.process()
+    t0 = time.perf_counter()
+    t_call = time.time()
+    if not items:
+        return [], EngineReport(engine.describe(0), 0, 0.0, 0.0, 0.0, 0.0)
+    bar = _progress_bar(len(items), progress, desc)
+    try:
+        if engine.kind == "serial":
+            init_worker(warm)
+            outcomes = []
+            for i, item in enumerate(items):
+                outcomes.append(_guarded(fn, i, item))
+                if bar is not None:
+                    bar.update(1)
+            n_workers = 1
+        elif engine.kind == "process":
+            outcomes, n_workers = _run_pool(fn, items, engine, warm, bar)
+        elif engine.kind == "dask":
+            from ssa.study._dask import run_dask
+
+            outcomes, n_workers = run_dask(fn, items, engine, warm, bar)
+        else:
+            raise ValueError(f"engine.kind must be 'serial', 'process' or 'dask'; got {engine.kind!r}")
+    finally:
+        if bar is not None:
+            bar.close()
+    outcomes.sort(key=lambda o: o.index)
+    wall = time.perf_counter() - t0
+    ran = [o for o in outcomes if o.t_start == o.t_start]  # tasks that reached a worker
+    first = min((o.t_start for o in ran), default=float("nan"))
+    last = max((o.t_end for o in ran), default=float("nan"))
+    busy = sum(o.duration_s for o in ran)
+    return outcomes, EngineReport(engine.describe(len(items)), n_workers, wall, first - t_call, last - first, busy)
+
+
+def _context(method: str):
+    import multiprocessing as mp
+
+    if method == "forkserver" and "forkserver" in mp.get_all_start_methods():
+        ctx = mp.get_context("forkserver")
+        ctx.set_forkserver_preload(PRELOAD)
+        return ctx
+    return mp.get_context("spawn" if method == "forkserver" else method)
+
+
+def _run_pool(fn, items, engine: Engine, warm, bar):
+    from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+
+    k = engine.pool_size(len(items))
+    ex = ProcessPoolExecutor(max_workers=k, mp_context=_context(engine.start_method), initializer=init_worker,
+                             initargs=(warm,))
+    outcomes: list[TaskOutcome] = []
+    try:
+        pending = {ex.submit(_guarded, fn, i, item): i for i, item in enumerate(items)}
+        while pending:
+            done, _ = wait(pending, return_when=FIRST_COMPLETED)
+            for fut in done:
+                i = pending.pop(fut)
+                try:
+                    outcomes.append(fut.result())
+                except Exception as exc:  # noqa: BLE001 - a worker died (BrokenProcessPool) or pickling failed
+                    outcomes.append(_failed(i, exc))
+                if bar is not None:
+                    bar.update(1)
+    except BaseException:
+        ex.shutdown(wait=False, cancel_futures=True)
+        raise
+    ex.shutdown(wait=True)
+    return outcomes, k
+
+
+def new_key(prefix: str) -> str:
+    """A unique task-key prefix for one study on a shared cluster."""
+    return f"{prefix}-{uuid.uuid4().hex[:12]}"

@@ -1,0 +1,101 @@
+"""The seed's grid study (Tables 5.1 and 5.2) through the study engine, in chunks of runs.
+
+:func:`ssa.gridstudy.run_grid_study` advances all R runs together as arrays; here the
+runs are cut into chunks [lo, hi), each chunk a task on an :class:`~ssa.study.Engine`,
+and the per-run outcomes are joined in run order. Run r draws its world from the r-th
+child of ``SeedSequence(seed).spawn(...)`` in either case (a chunk draws the worlds of
+runs 0..hi-1 and keeps lo..hi-1; drawing is a few ms), and the vectorised simulation
+treats runs independently, so the tables equal those of the direct call for the same
+seed (tested).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from sensors.likelihood import SEED_TERNARY_LIKELIHOOD
+from ssa.gridstudy import (
+    DEFAULT_POLICIES,
+    SEED_PRIOR,
+    GridStudyConfig,
+    GridStudyResult,
+    PolicyRuns,
+    StudyWorlds,
+    make_worlds,
+    parse_policy,
+    simulate_policy,
+)
+from ssa.study.engine import Engine, run_tasks
+
+
+@dataclass(frozen=True)
+class GridChunk:
+    """Runs lo..hi-1 of a grid study with root ``seed``."""
+
+    lo: int
+    hi: int
+    seed: object
+    policies: tuple[str, ...]
+    config: GridStudyConfig
+
+
+def run_grid_chunk(chunk: GridChunk) -> dict[str, PolicyRuns]:
+    """Simulate every policy on runs lo..hi-1 (the worker side of :func:`run_grid_study_engine`)."""
+    specs = [parse_policy(p) for p in chunk.policies]
+    worlds = make_worlds(chunk.hi, chunk.seed, chunk.config, max(s.n_steps(chunk.config) for s in specs))
+    sub = StudyWorlds(**{f.name: getattr(worlds, f.name)[chunk.lo:chunk.hi] for f in dataclasses.fields(StudyWorlds)})
+    return {s.name: simulate_policy(sub, s, chunk.config) for s in specs}
+
+
+def _warm_grid(config: GridStudyConfig, policies: tuple[str, ...]) -> None:
+    small = dataclasses.replace(config, steps=4)
+    run_grid_chunk(GridChunk(0, 1, 0, tuple(p for p in policies if not p.endswith("-complete")) or ("sequential",),
+                             small))
+
+
+def _join(parts: list[PolicyRuns]) -> PolicyRuns:
+    first = parts[0]
+    values = {}
+    for f in dataclasses.fields(PolicyRuns):
+        v = getattr(first, f.name)
+        values[f.name] = np.concatenate([getattr(p, f.name) for p in parts]) if isinstance(v, np.ndarray) else v
+    return PolicyRuns(**values)
+
+
+def run_grid_study_engine(runs: int = 100, seed=0, *, chunk_runs: int = 10, engine: Engine | None = None,
+                          progress: bool = False, policies=DEFAULT_POLICIES, steps: int = 800, gamma: float = 0.05,
+                          max_obs: int = 4, revisit: bool = True, size: int = 20, prior=SEED_PRIOR,
+                          likelihood=None) -> GridStudyResult:
+    """:func:`ssa.gridstudy.run_grid_study` with chunks of ``chunk_runs`` runs as engine tasks.
+
+    Same arguments and result; a failed chunk raises RuntimeError naming its runs (the
+    tables need every run).
+    """
+    if isinstance(runs, bool) or not isinstance(runs, int) or runs < 1:
+        raise ValueError(f"runs must be a positive integer; got {runs!r}")
+    if isinstance(chunk_runs, bool) or not isinstance(chunk_runs, int) or chunk_runs < 1:
+        raise ValueError(f"chunk_runs must be a positive integer; got {chunk_runs!r}")
+    config = GridStudyConfig(
+        size=size, prior=tuple(prior), gamma=gamma, steps=steps, max_obs=max_obs, revisit=revisit,
+        likelihood=np.array(SEED_TERNARY_LIKELIHOOD if likelihood is None else likelihood),
+    )
+    specs = [parse_policy(p) for p in policies]
+    if not specs:
+        raise ValueError("policies must name at least one policy")
+    names = tuple(s.name for s in specs)
+    if len(set(names)) != len(names):
+        raise ValueError(f"policies must be distinct; got {list(names)}")
+    t0 = time.perf_counter()
+    chunks = [GridChunk(lo, min(lo + chunk_runs, runs), seed, names, config) for lo in range(0, runs, chunk_runs)]
+    outcomes, _ = run_tasks(run_grid_chunk, chunks, engine, warm=(_warm_grid, (config, names)), progress=progress,
+                            desc="grid study")
+    bad = [(c, o) for c, o in zip(chunks, outcomes) if not o.ok]
+    if bad:
+        c, o = bad[0]
+        raise RuntimeError(f"grid study: {len(bad)} chunk(s) failed; runs {c.lo}..{c.hi - 1} (seed {seed!r}): {o.error}")
+    joined = {name: _join([o.value[name] for o in outcomes]) for name in names}
+    return GridStudyResult(config, runs, seed, joined, time.perf_counter() - t0)

@@ -1,0 +1,289 @@
+"""A small column table (no pandas needed), CSV/Parquet output, and per-group aggregates.
+
+:class:`Table` holds named 1-D numpy columns of equal length: float64 (NaN = missing),
+int64, or str (object arrays). CSV floats are written with ``repr`` so they read back
+exactly. :func:`aggregate` gives, per group, the mean, the sample standard deviation and
+a 95 % interval of the mean of every metric column.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import math
+import os
+import tempfile
+from pathlib import Path
+from typing import Iterable, Mapping, Sequence
+
+import numpy as np
+
+from ssa.errors import InputError
+
+
+def _column(values: Sequence) -> np.ndarray:
+    """A column from Python values: int64 if all ints, float64 if all numbers (None -> NaN), else str."""
+    vals = list(values)
+    if all(isinstance(v, (int, np.integer)) and not isinstance(v, (bool, np.bool_)) for v in vals):
+        return np.array(vals, dtype=np.int64)
+    if all(v is None or (isinstance(v, (int, float, np.integer, np.floating)) and not isinstance(v, (bool, np.bool_)))
+           for v in vals):
+        return np.array([math.nan if v is None else float(v) for v in vals], dtype=np.float64)
+    return np.array(["" if v is None else (v if isinstance(v, str) else repr(v)) for v in vals], dtype=object)
+
+
+class Table:
+    """Named columns of equal length, in insertion order."""
+
+    def __init__(self, columns: Mapping[str, Sequence] | None = None):
+        self._cols: dict[str, np.ndarray] = {}
+        n = None
+        for name, values in (columns or {}).items():
+            arr = values if isinstance(values, np.ndarray) and values.ndim == 1 else _column(values)
+            if n is not None and len(arr) != n:
+                raise ValueError(f"column {name!r} has {len(arr)} values; expected {n} like the others")
+            n = len(arr)
+            self._cols[str(name)] = arr
+        self._n = n or 0
+
+    @classmethod
+    def from_rows(cls, rows: Iterable[Mapping], columns: Sequence[str] | None = None) -> Table:
+        """Rows (dicts) -> table; columns in ``columns`` order, else first appearance. Missing: NaN/""."""
+        rows = list(rows)
+        if columns is None:
+            seen: dict[str, None] = {}
+            for r in rows:
+                for k in r:
+                    seen.setdefault(k, None)
+            columns = list(seen)
+        return cls({c: [r.get(c) for r in rows] for c in columns})
+
+    # -- access ----------------------------------------------------------------------
+
+    def __len__(self) -> int:
+        return self._n
+
+    @property
+    def columns(self) -> list[str]:
+        return list(self._cols)
+
+    def __contains__(self, name: str) -> bool:
+        return name in self._cols
+
+    def __getitem__(self, name: str) -> np.ndarray:
+        try:
+            return self._cols[name]
+        except KeyError:
+            raise KeyError(f"no column {name!r}; columns: {', '.join(self._cols)}") from None
+
+    def rows(self) -> list[dict]:
+        return [{c: _py(a[i]) for c, a in self._cols.items()} for i in range(self._n)]
+
+    def select(self, mask: np.ndarray) -> Table:
+        """Rows where ``mask`` is True (or at the given indices)."""
+        return Table({c: a[mask] for c, a in self._cols.items()})
+
+    def equals(self, other: Table) -> bool:
+        """Same columns in the same order, same values (NaN equals NaN)."""
+        if self.columns != other.columns or len(self) != len(other):
+            return False
+        for c in self.columns:
+            a, b = self[c], other[c]
+            if a.dtype != b.dtype:
+                return False
+            if a.dtype.kind == "f":
+                if not np.array_equal(a, b, equal_nan=True):
+                    return False
+            elif not np.array_equal(a, b):
+                return False
+        return True
+
+    # -- output ----------------------------------------------------------------------
+
+    def to_csv(self, path: str | os.PathLike | None = None) -> str:
+        """CSV text with a header row; written atomically to ``path`` if given."""
+        out = io.StringIO()
+        w = csv.writer(out, lineterminator="\n")
+        w.writerow(self.columns)
+        cols = list(self._cols.values())
+        for i in range(self._n):
+            w.writerow([_csv_cell(a[i]) for a in cols])
+        text = out.getvalue()
+        if path is not None:
+            write_atomic(path, text.encode("utf-8"))
+        return text
+
+    @classmethod
+    def read_csv(cls, path_or_text: str | os.PathLike, *, text: bool = False) -> Table:
+        """Read a CSV written by :meth:`to_csv` (numeric columns become int64/float64)."""
+        data = path_or_text if text else Path(path_or_text).read_text(encoding="utf-8")
+        reader = csv.reader(io.StringIO(data))
+        header = next(reader)
+        raw = list(reader)
+        cols = {}
+        for j, name in enumerate(header):
+            cells = [r[j] for r in raw]
+            cols[name] = _parse_column(cells)
+        return cls(cols)
+
+    def to_parquet(self, path: str | os.PathLike) -> None:
+        """Write Parquet (needs pyarrow; an ImportError says so)."""
+        pa, pq = parquet_modules()
+        tbl = pa.table({c: (a.tolist() if a.dtype == object else a) for c, a in self._cols.items()})
+        with tempfile.NamedTemporaryFile(dir=Path(path).parent, prefix=".tmp-", suffix=".parquet", delete=False) as fh:
+            tmp = fh.name
+        try:
+            pq.write_table(tbl, tmp)
+            os.replace(tmp, path)
+        except BaseException:
+            Path(tmp).unlink(missing_ok=True)
+            raise
+
+    def write(self, path: str | os.PathLike) -> None:
+        """CSV, or Parquet for a ``.parquet`` name."""
+        if str(path).endswith(".parquet"):
+            self.to_parquet(path)
+        else:
+            self.to_csv(path)
+
+    def __repr__(self) -> str:
+        return f"Table({self._n} rows x {len(self._cols)} columns: {', '.join(self.columns[:8])}" + \
+            (", ..." if len(self._cols) > 8 else "") + ")"
+
+
+def parquet_modules():
+    """(pyarrow, pyarrow.parquet), or ImportError with an installation hint."""
+    try:
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+    except ImportError:
+        raise ImportError("writing Parquet needs pyarrow, which is not installed (pip install pyarrow); "
+                          "write a .csv file instead") from None
+    return pa, pq
+
+
+def write_atomic(path: str | os.PathLike, data: bytes) -> None:
+    """Write ``data`` to ``path`` through a temporary file in the same directory (no half file)."""
+    path = Path(path)
+    with tempfile.NamedTemporaryFile(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp", delete=False) as fh:
+        tmp = Path(fh.name)
+        try:
+            fh.write(data)
+        except BaseException:
+            fh.close()
+            tmp.unlink(missing_ok=True)
+            raise
+    os.replace(tmp, path)
+
+
+def _py(x):
+    if isinstance(x, np.integer):
+        return int(x)
+    if isinstance(x, np.floating):
+        return float(x)
+    return x
+
+
+def _csv_cell(x) -> str:
+    if isinstance(x, (float, np.floating)):
+        return "" if math.isnan(x) else repr(float(x))
+    return str(x)
+
+
+def _parse_column(cells: list[str]) -> np.ndarray:
+    try:
+        if all(c != "" and "." not in c and "e" not in c.lower() and "n" not in c.lower() for c in cells):
+            return np.array([int(c) for c in cells], dtype=np.int64)
+    except ValueError:
+        pass
+    try:
+        return np.array([math.nan if c == "" else float(c) for c in cells], dtype=np.float64)
+    except ValueError:
+        return np.array(cells, dtype=object)
+
+
+# -- aggregates ------------------------------------------------------------------------
+
+#: two-sided confidence level of the intervals
+LEVEL = 0.95
+
+
+def t_interval(values: np.ndarray, level: float = LEVEL) -> tuple[float, float, float, float, int]:
+    """(mean, std, low, high, n) of the finite values: Student-t interval of the mean,
+    mean -+ t_{(1+level)/2, n-1} s / sqrt(n) with s the sample standard deviation (ddof 1).
+
+    n = 0: all NaN; n = 1: std and interval NaN. Constant values: a zero-width interval.
+    """
+    from scipy.stats import t as student_t
+
+    v = np.asarray(values, dtype=np.float64)
+    v = v[np.isfinite(v)]
+    n = int(v.size)
+    if n == 0:
+        return math.nan, math.nan, math.nan, math.nan, 0
+    mean = float(v.mean())
+    if n == 1:
+        return mean, math.nan, math.nan, math.nan, 1
+    sd = float(v.std(ddof=1))
+    half = float(student_t.ppf(0.5 + level / 2, n - 1)) * sd / math.sqrt(n)
+    return mean, sd, mean - half, mean + half, n
+
+
+def bootstrap_interval(values: np.ndarray, level: float = LEVEL, *, resamples: int = 2000,
+                       rng: np.random.Generator) -> tuple[float, float, float, float, int]:
+    """(mean, std, low, high, n) like :func:`t_interval`, but the interval is the percentile
+    bootstrap of the mean: ``resamples`` resamples with replacement drawn from ``rng``."""
+    v = np.asarray(values, dtype=np.float64)
+    v = v[np.isfinite(v)]
+    n = int(v.size)
+    if n == 0:
+        return math.nan, math.nan, math.nan, math.nan, 0
+    mean = float(v.mean())
+    if n == 1:
+        return mean, math.nan, math.nan, math.nan, 1
+    means = v[rng.integers(0, n, size=(resamples, n))].mean(axis=1)
+    lo, hi = np.quantile(means, [0.5 - level / 2, 0.5 + level / 2])
+    return mean, float(v.std(ddof=1)), float(lo), float(hi), n
+
+
+def aggregate(table: Table, by: Sequence[str], metrics: Sequence[str] | None = None, *, level: float = LEVEL,
+              method: str = "t", resamples: int = 2000, seed: int = 0, status: str | None = "status") -> Table:
+    """One row per distinct value of the ``by`` columns (in order of first appearance).
+
+    Columns: the ``by`` columns, ``runs`` (rows in the group), ``failed`` (rows whose
+    ``status`` column is not "ok"; those rows are left out of the statistics), then for
+    every metric ``<m>_mean``, ``<m>_std``, ``<m>_lo``, ``<m>_hi`` (the ``level`` interval
+    of the mean, ``method`` "t" or "bootstrap") and ``<m>_n`` (finite values used: a
+    time to first correct decision is NaN in runs where it never happened, and ``_n``
+    says in how many runs it did). ``metrics``: default every float column not in ``by``.
+    """
+    if method not in ("t", "bootstrap"):
+        raise ValueError(f"method must be 't' or 'bootstrap'; got {method!r}")
+    if not 0 < level < 1:
+        raise ValueError(f"level must be in (0, 1); got {level!r}")
+    for c in by:
+        table[c]  # KeyError naming the column
+    if metrics is None:
+        metrics = [c for c in table.columns if c not in by and table[c].dtype.kind == "f"]
+    keys = list(zip(*(table[c] for c in by))) if by else [()] * len(table)
+    groups: dict[tuple, list[int]] = {}
+    for i, k in enumerate(keys):
+        groups.setdefault(tuple(_py(x) for x in k), []).append(i)
+    ok = (table[status] == "ok") if status and status in table else np.ones(len(table), dtype=bool)
+    rng = np.random.default_rng(seed)
+    rows = []
+    for key, idx in groups.items():
+        idx = np.asarray(idx)
+        good = idx[ok[idx]]
+        row = dict(zip(by, key))
+        row["runs"] = len(idx)
+        row["failed"] = int(len(idx) - len(good))
+        for m in metrics:
+            vals = table[m][good].astype(np.float64)
+            if method == "t":
+                mean, sd, lo, hi, n = t_interval(vals, level)
+            else:
+                mean, sd, lo, hi, n = bootstrap_interval(vals, level, resamples=resamples, rng=rng)
+            row.update({f"{m}_mean": mean, f"{m}_std": sd, f"{m}_lo": lo, f"{m}_hi": hi, f"{m}_n": n})
+        rows.append(row)
+    return Table.from_rows(rows)
