@@ -5,12 +5,13 @@ Two solvers, tested to agree to 1e-12 rad (``tests/test_orbits_kepler.py``):
 ``solve_kepler``
     numba kernel, parallel over elements and SIMD-vectorised. Markley's (1995) cubic
     starter (absolute error <= 4.4e-4 rad, relative <= 3e-4 for all e < 1, M in
-    [0, pi]), then two Halley steps on the residual evaluated without cancellation
-    (``x - sin x`` by series when E < 0.25, so e -> 1, M -> 0 keeps full relative
-    precision). The size of the second step is checked: an element whose last step
-    is larger than ``1e-9 * E`` (never seen in the tests, but possible in principle,
-    and always the case for NaN input) is re-solved by a safeguarded Newton-bisection
-    iteration that cannot fail to converge. Nothing is left unchecked.
+    [0, pi]), then a Halley step and a Newton step on the residual evaluated without
+    cancellation (``x - sin x`` by series when E < 0.25, so e -> 1, M -> 0 keeps full
+    relative precision); sin/cos are evaluated once and rotated along. Both steps are
+    checked: an element whose Halley step exceeds 2e-3 or whose Newton step exceeds
+    ``1e-9 * E`` (never seen in the tests, but possible in principle, and always the
+    case for NaN input) is re-solved by a safeguarded Newton-bisection iteration that
+    cannot fail to converge. Nothing is left unchecked.
 ``solve_kepler_reference``
     plain numpy: Newton's method from a starter to the right of the root, where the
     residual is convex on [0, pi], so the iteration decreases monotonically onto the
@@ -53,11 +54,11 @@ def solve_kepler(M, e, *, check_tol: float = CHECK_TOL):
     """Eccentric anomaly E [rad] solving E - e sin E = M, for 0 <= e < 1.
 
     M [rad] (float, array or astropy angle) and e broadcast together; the result has
-    the broadcast shape (a numpy scalar for scalar input). Accuracy: |E - E_true|
-    below 1e-14 rad (1e-12 guaranteed, tested against mpmath), for every e < 1 and
-    M including M -> 0. E is in M's revolution (E - M in [-e, e]). Rows with e outside
+    the broadcast shape (a numpy scalar for scalar input). Accuracy (tested against
+    mpmath): |E - E_true| <= 1e-14 |E| + 1e-15 rad for every e < 1 and M, M -> 0
+    included. E is in M's revolution (E - M in [-e, e]). Rows with e outside
     [0, 1) or non-finite values give NaN (no exception). ``check_tol`` is the size of
-    the last Halley step, relative to E, above which a row is re-solved by the
+    the last (Newton) step, relative to E, above which a row is re-solved by the
     safeguarded iteration (exposed for testing; 0 or negative re-solves every row).
     """
     Mf, ef, shape = _as_flat_pair(M, e)

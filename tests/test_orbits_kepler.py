@@ -105,7 +105,7 @@ def test_safeguarded_iteration_from_any_guess():
 
 
 def test_fast_path_needs_no_fallback():
-    """Starter + two Halley steps pass their own check everywhere on a dense grid
+    """Starter + Halley + Newton steps pass their own checks everywhere on a dense grid
     (e up to 1 - 1e-15, M from 1e-300 to pi), so the scalar fallback stays rare."""
     e = np.concatenate([np.linspace(0.0, 0.999, 400), 1.0 - np.geomspace(1e-3, 1e-15, 100)])
     M = np.concatenate([np.linspace(0.0, np.pi, 400), np.geomspace(1e-300, 1e-3, 100)])
