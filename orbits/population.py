@@ -148,7 +148,7 @@ class OrbitPopulation:
             self._M0[idx],
             t0=self._t0,
             mu=self._mu,
-            min_perigee_alt=None,
+            min_perigee_alt=self._min_perigee_alt,
         )
 
     def __repr__(self) -> str:
