@@ -8,6 +8,7 @@ import shlex
 import signal
 import sys
 import threading
+import warnings
 from pathlib import Path
 
 from ssa.errors import InputError
@@ -74,8 +75,12 @@ def run(args) -> int:
 
     if args.scenario and args.builtin:
         raise InputError("scenario: give either a scenario file/name or --builtin NAME, not both")
-    scenario = load_scenario(args.builtin or args.scenario or DEFAULT_SCENARIO)
-    scenario = scenario.with_overrides(duration_s=args.duration, step_s=args.step, seed=args.seed)
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        scenario = load_scenario(args.builtin or args.scenario or DEFAULT_SCENARIO)
+        scenario = scenario.with_overrides(duration_s=args.duration, step_s=args.step, seed=args.seed)
+    for w in caught:
+        print(f"ssa-sim: warning: {w.message}", file=sys.stderr)
     command_line = shlex.join(["ssa-sim", *sys.argv[1:]]) if sys.argv and sys.argv[0] else "ssa-sim run"
     world, run_info = build_world(scenario, command_line=command_line)
     path = _output_path(args, scenario)
