@@ -1,0 +1,31 @@
+"""``ssa-sim export-foxglove``: copy a recording and add Foxglove scene topics (``ssa.foxglove``)."""
+
+from __future__ import annotations
+
+import argparse
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "export-foxglove",
+        help="copy a recording with Foxglove scene topics added",
+        description="Copy an ssa-sim recording (every original topic and metadata record) and add "
+        "foxglove.SceneUpdate and foxglove.FrameTransforms topics: the Earth, GEO, the polar grid, "
+        "fields of regard, sensors, objects and links in km, with the inertial -> earth_fixed "
+        "rotation, so Foxglove shows the run moving.",
+    )
+    p.add_argument("input", metavar="IN.mcap", help="ssa-sim recording")
+    p.add_argument("output", metavar="OUT.mcap", help="file to write (replaced if it exists)")
+    p.add_argument("-q", "--quiet", action="store_true", help="print nothing on success")
+    p.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from ssa.foxglove import export_foxglove
+
+    res = export_foxglove(args.input, args.output)
+    if not args.quiet:
+        extra = sum(res.foxglove_messages.values())
+        print(f"wrote {res.path}: {res.copied_messages} original messages, {extra} Foxglove messages, "
+              f"{res.steps} steps" + (" (input was truncated)" if res.truncated else ""))
+    return 0

@@ -1,0 +1,477 @@
+"""Export a recording with Foxglove scene topics, so Foxglove shows the run moving.
+
+``export_foxglove(in_path, out_path)`` copies every record of an ssa-sim recording
+(schemas, channels, messages byte for byte, metadata, attachments) and adds topics of
+the published Foxglove schemas (``foxglove-schemas-protobuf``):
+
+| topic | schema | when | content |
+| --- | --- | --- | --- |
+| ``/foxglove/tf`` | ``foxglove.FrameTransforms`` | every step | ``inertial`` -> ``earth_fixed``: rotation by theta_E about z |
+| ``/foxglove/scene_static`` | ``foxglove.SceneUpdate`` | once, first step | Earth sphere and a meridian, the polar grid (``earth_fixed``); GEO circle, orbits of objects and space sensors (``inertial``) |
+| ``/foxglove/scene`` | ``foxglove.SceneUpdate`` | every step (exactly one) | objects (spheres, F black, G vermillion), sensors (cubes: ground, spheres: space), labels, communication links (``inertial``) |
+| ``/foxglove/field_of_regard/<id>`` | ``foxglove.SceneUpdate`` | first step and whenever sensor ``<id>``'s field of regard changes | its cells as filled annular sectors (``earth_fixed``) |
+
+Lengths are km (Foxglove's unit is nominally the metre; the scene is just drawn at
+1 unit = 1 km). The plane of the run is z = 0. ``earth_fixed`` entities are
+``frame_locked``, so they turn with the transform. A per-sensor topic for the field
+of regard means a seek still shows every sensor's current region (Foxglove replays the
+latest message of each topic), while constant regions (ground sensors) cost one
+message. Entities never expire (lifetime 0); each update replaces the entity of the
+same id.
+
+Reading is a single streaming pass (``mcap.stream_reader``), so the partial file of a
+killed run exports up to its last complete record.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import struct
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from orbits.constants import R_EARTH, R_GEO
+from ssa.errors import InputError
+
+__all__ = [
+    "export_foxglove", "ExportResult", "TOPIC_TF", "TOPIC_SCENE", "TOPIC_STATIC", "TOPIC_FOR_PREFIX",
+    "FRAME_INERTIAL", "FRAME_FIXED", "quaternion_z", "cell_triangles", "grid_segments", "circle_points",
+]
+
+TOPIC_TF = "/foxglove/tf"
+TOPIC_SCENE = "/foxglove/scene"
+TOPIC_STATIC = "/foxglove/scene_static"
+TOPIC_FOR_PREFIX = "/foxglove/field_of_regard/"
+FRAME_INERTIAL = "inertial"
+FRAME_FIXED = "earth_fixed"
+
+_RGB = {  # Okabe-Ito, as in ssa.plots
+    "black": (0.0, 0.0, 0.0), "orange": (0.902, 0.624, 0.0), "sky": (0.337, 0.706, 0.914),
+    "green": (0.0, 0.620, 0.451), "yellow": (0.941, 0.894, 0.259), "blue": (0.0, 0.447, 0.698),
+    "vermillion": (0.835, 0.369, 0.0), "purple": (0.800, 0.475, 0.655),
+}
+_SENSOR_RGB = [_RGB[k] for k in ("blue", "orange", "purple", "sky", "yellow")]
+_CLASS_RGB = {1: (0.15, 0.15, 0.15), 2: _RGB["vermillion"]}
+
+
+# ---------------------------------------------------------------------------------
+# Geometry (pure)
+# ---------------------------------------------------------------------------------
+
+
+def quaternion_z(angle) -> np.ndarray:
+    """Unit quaternion (x, y, z, w) of a rotation by ``angle`` [rad] about +z; (..., 4)."""
+    a = 0.5 * np.asarray(angle, dtype=float)
+    z = np.zeros_like(a)
+    return np.stack([z, z, np.sin(a), np.cos(a)], axis=-1)
+
+
+def circle_points(radius: float, n: int = 256) -> np.ndarray:
+    """(n, 2) points on a circle of ``radius`` [km] (for a closed LINE_LOOP)."""
+    t = np.linspace(0.0, 2.0 * math.pi, n, endpoint=False)
+    return radius * np.stack([np.cos(t), np.sin(t)], axis=-1)
+
+
+def _sweep(theta_start, theta_end):
+    w = np.mod(np.asarray(theta_end) - np.asarray(theta_start), 2.0 * math.pi)
+    return np.where(w <= 0.0, 2.0 * math.pi, w)
+
+
+def _n_arc(sweep: np.ndarray, max_step_rad: float) -> int:
+    if not max_step_rad > 0.0:
+        raise ValueError(f"max_step_rad: {max_step_rad!r}; expected > 0")
+    return max(1, int(math.ceil(float(np.max(sweep, initial=0.0)) / max_step_rad - 1e-9)))
+
+
+def cell_triangles(r_inner, r_outer, theta_start, theta_end, max_step_rad: float = math.radians(5.0)) -> np.ndarray:
+    """Triangles (M, 3, 2) [km] filling the annular sectors of the given cells (fixed frame).
+
+    Every arc is split into n = ceil(widest sweep / max_step_rad) equal chords and each
+    piece of the sector into two triangles, so M = 2 n C. The triangles tile the
+    polygon with those chords exactly: its area is (r_out^2 - r_in^2) n sin(w / n) / 2.
+    """
+    ri, ro = np.asarray(r_inner, dtype=float).reshape(-1), np.asarray(r_outer, dtype=float).reshape(-1)
+    t0 = np.asarray(theta_start, dtype=float).reshape(-1)
+    w = _sweep(t0, np.asarray(theta_end, dtype=float).reshape(-1))
+    n = _n_arc(w, max_step_rad)
+    ang = t0[:, None] + w[:, None] * (np.arange(n + 1) / n)[None, :]  # (C, n + 1)
+    u = np.stack([np.cos(ang), np.sin(ang)], axis=-1)  # (C, n + 1, 2)
+    inner, outer = ri[:, None, None] * u, ro[:, None, None] * u
+    a, b = inner[:, :-1], inner[:, 1:]
+    c, d = outer[:, :-1], outer[:, 1:]
+    tris = np.stack([np.stack([a, b, d], axis=-2), np.stack([a, d, c], axis=-2)], axis=2)  # (C, n, 2, 3, 2)
+    return tris.reshape(-1, 3, 2)
+
+
+def grid_segments(r_inner, r_outer, theta_start, theta_end, max_step_rad: float = math.radians(3.0)) -> np.ndarray:
+    """Line segments (M, 2, 2) [km] outlining every cell once (shared edges deduplicated)."""
+    ri, ro = np.asarray(r_inner, dtype=float).reshape(-1), np.asarray(r_outer, dtype=float).reshape(-1)
+    t0 = np.asarray(theta_start, dtype=float).reshape(-1)
+    w = _sweep(t0, np.asarray(theta_end, dtype=float).reshape(-1))
+    n = _n_arc(w, max_step_rad)
+    ang = t0[:, None] + w[:, None] * (np.arange(n + 1) / n)[None, :]
+    u = np.stack([np.cos(ang), np.sin(ang)], axis=-1)
+    segs = []
+    for r in (ri, ro):  # arcs
+        p = r[:, None, None] * u
+        segs.append(np.stack([p[:, :-1], p[:, 1:]], axis=-2).reshape(-1, 2, 2))
+    for k in (0, n):  # radial edges at the start and end of each cell
+        segs.append(np.stack([ri[:, None] * u[:, k], ro[:, None] * u[:, k]], axis=-2))
+    s = np.concatenate(segs)
+    s = s[np.hypot(*(s[:, 1] - s[:, 0]).T) > 0]  # a zero inner radius gives empty segments
+    # canonical order of the two ends, then drop duplicates (edges shared by neighbours)
+    first_is_min = (s[:, 0, 0] < s[:, 1, 0]) | ((s[:, 0, 0] == s[:, 1, 0]) & (s[:, 0, 1] <= s[:, 1, 1]))
+    s = np.where(first_is_min[:, None, None], s, s[:, ::-1])
+    key = np.round(s.reshape(-1, 4), 3)
+    _, keep = np.unique(key, axis=0, return_index=True)
+    return s[np.sort(keep)]
+
+
+# ---------------------------------------------------------------------------------
+# Message building
+# ---------------------------------------------------------------------------------
+
+
+def _pb():
+    """The Foxglove message classes (imported on first use)."""
+    from foxglove_schemas_protobuf.FrameTransforms_pb2 import FrameTransforms
+    from foxglove_schemas_protobuf.LinePrimitive_pb2 import LinePrimitive
+    from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
+
+    return SceneUpdate, FrameTransforms, LinePrimitive
+
+
+def _colour(msg, rgb, a=1.0):
+    msg.r, msg.g, msg.b, msg.a = float(rgb[0]), float(rgb[1]), float(rgb[2]), float(a)
+
+
+def _points(prim, xy: np.ndarray, z: float = 0.0):
+    add = prim.points.add
+    for x, y in np.asarray(xy, dtype=float).reshape(-1, 2).tolist():
+        add(x=x, y=y, z=z)
+
+
+def _entity(update, ns: int, frame: str, eid: str, *, locked: bool):
+    e = update.entities.add()
+    e.timestamp.FromNanoseconds(int(ns))
+    e.frame_id = frame
+    e.id = eid
+    e.frame_locked = locked
+    return e
+
+
+def _sphere(entity, xy, diameter, rgb, a=1.0):
+    s = entity.spheres.add()
+    s.pose.position.x, s.pose.position.y = float(xy[0]), float(xy[1])
+    s.pose.orientation.w = 1.0
+    s.size.x = s.size.y = s.size.z = float(diameter)
+    _colour(s.color, rgb, a)
+    return s
+
+
+def _text(entity, xy, text, rgb=(0.1, 0.1, 0.1), size=14.0):
+    t = entity.texts.add()
+    t.pose.position.x, t.pose.position.y, t.pose.position.z = float(xy[0]), float(xy[1]), 1500.0
+    t.pose.orientation.w = 1.0
+    t.billboard = True
+    t.scale_invariant = True
+    t.font_size = size
+    t.text = text
+    _colour(t.color, rgb)
+
+
+def _line(entity, LinePrimitive, kind, xy, rgb, thickness=2.0, a=1.0):
+    ln = entity.lines.add()
+    ln.type = kind
+    ln.thickness = thickness
+    ln.scale_invariant = True
+    ln.pose.orientation.w = 1.0
+    _points(ln, xy)
+    _colour(ln.color, rgb, a)
+    return ln
+
+
+@dataclass
+class _Static:
+    """What the once-only topics say (decoded /ssa/domain and /ssa/config)."""
+
+    r_inner: np.ndarray | None = None
+    r_outer: np.ndarray | None = None
+    theta_start: np.ndarray | None = None
+    theta_end: np.ndarray | None = None
+    sensor_ids: list = field(default_factory=list)
+
+
+@dataclass(frozen=True)
+class ExportResult:
+    """What an export wrote."""
+
+    path: Path
+    steps: int  # steps with a scene update
+    copied_messages: int  # original messages copied
+    foxglove_messages: dict  # topic -> messages written
+    truncated: bool  # the input ended before its footer (a killed run)
+
+
+class _SceneWriter:
+    """Turns decoded per-step messages into Foxglove messages on an mcap writer."""
+
+    def __init__(self, writer, static: _Static, max_step_rad: float):
+        from mcap.well_known import MessageEncoding
+        from mcap_protobuf.schema import register_schema
+
+        self.SceneUpdate, self.FrameTransforms, self.LinePrimitive = _pb()
+        self.w = writer
+        self.static = static
+        self.max_step_rad = max_step_rad
+        self._schema = {}
+        self._channels = {}
+        self._register_schema = register_schema
+        self._encoding = MessageEncoding.Protobuf
+        self.counts: dict[str, int] = {}
+        self.last_for: dict[int, np.ndarray] = {}
+        self.steps = 0
+
+    def _channel(self, topic, cls) -> int:
+        if topic not in self._channels:
+            name = cls.DESCRIPTOR.full_name
+            if name not in self._schema:
+                self._schema[name] = self._register_schema(self.w, cls)
+            self._channels[topic] = self.w.register_channel(topic=topic, message_encoding=self._encoding,
+                                                            schema_id=self._schema[name])
+        return self._channels[topic]
+
+    def _write(self, topic, msg, ns, seq):
+        ch = self._channel(topic, type(msg))
+        self.w.add_message(channel_id=ch, log_time=int(ns), data=msg.SerializeToString(), publish_time=int(ns),
+                           sequence=int(seq))
+        self.counts[topic] = self.counts.get(topic, 0) + 1
+
+    def _sensor_rgb(self, sid):
+        idx = self.static.sensor_ids.index(sid) if sid in self.static.sensor_ids else sid
+        return _SENSOR_RGB[idx % len(_SENSOR_RGB)]
+
+    # -- once ------------------------------------------------------------------
+    def write_static(self, ns, truth, sensors):
+        from ssa.plots import orbit_ellipse
+
+        st = self.static
+        up = self.SceneUpdate()
+        e = _entity(up, ns, FRAME_FIXED, "earth", locked=True)
+        _sphere(e, (0.0, 0.0), 2.0 * R_EARTH, _RGB["green"], 0.9)
+        _line(e, self.LinePrimitive, self.LinePrimitive.LINE_STRIP, [[0.0, 0.0], [1.15 * R_EARTH, 0.0]],
+              (1.0, 1.0, 1.0), 2.0)  # the prime meridian shows the rotation
+        e = _entity(up, ns, FRAME_INERTIAL, "geo", locked=False)
+        _line(e, self.LinePrimitive, self.LinePrimitive.LINE_LOOP, circle_points(R_GEO), _RGB["green"], 1.5)
+        if st.r_inner is not None:
+            segs = grid_segments(st.r_inner, st.r_outer, st.theta_start, st.theta_end)
+            e = _entity(up, ns, FRAME_FIXED, "grid", locked=True)
+            _line(e, self.LinePrimitive, self.LinePrimitive.LINE_LIST, segs.reshape(-1, 2), (0.55, 0.55, 0.55), 1.0, 0.8)
+        # two-body orbits through the first step's states
+        bodies = [(f"orbit:object:{o.id}", (o.x_km, o.y_km), (o.vx_km_s, o.vy_km_s), _CLASS_RGB.get(o.label, (0.5,) * 3))
+                  for o in truth.objects]
+        bodies += [(f"orbit:sensor:{s.id}", (s.x_km, s.y_km), (s.vx_km_s, s.vy_km_s), self._sensor_rgb(s.id))
+                   for s in sensors.sensors if s.kind == "space"]
+        if bodies:
+            curves = orbit_ellipse(np.array([b[1] for b in bodies]), np.array([b[2] for b in bodies]), n=361)
+            for (eid, _r, _v, rgb), curve in zip(bodies, curves):
+                if np.all(np.isfinite(curve)):
+                    e = _entity(up, ns, FRAME_INERTIAL, eid, locked=False)
+                    _line(e, self.LinePrimitive, self.LinePrimitive.LINE_STRIP, curve, rgb, 1.0, 0.6)
+        self._write(TOPIC_STATIC, up, ns, 0)
+
+    # -- per step --------------------------------------------------------------
+    def write_step(self, step, ns, truth, sensors, links):
+        from ssa.recording import array
+
+        if self.steps == 0:
+            self.write_static(ns, truth, sensors)
+        tf = self.FrameTransforms()
+        t = tf.transforms.add()
+        t.timestamp.FromNanoseconds(int(ns))
+        t.parent_frame_id, t.child_frame_id = FRAME_INERTIAL, FRAME_FIXED
+        q = quaternion_z(truth.earth_angle_rad)
+        t.rotation.x, t.rotation.y, t.rotation.z, t.rotation.w = (float(v) for v in q)
+        self._write(TOPIC_TF, tf, ns, step)
+
+        up = self.SceneUpdate()
+        e = _entity(up, ns, FRAME_INERTIAL, "objects", locked=False)
+        for o in truth.objects:
+            _sphere(e, (o.x_km, o.y_km), 1400.0, _CLASS_RGB.get(o.label, (0.5,) * 3))
+            _text(e, (o.x_km, o.y_km), f"O{o.id} ({'F' if o.label == 1 else 'G' if o.label == 2 else o.label})")
+        e = _entity(up, ns, FRAME_INERTIAL, "sensors", locked=False)
+        pos = {}
+        for s in sensors.sensors:
+            pos[s.id] = (s.x_km, s.y_km)
+            rgb = self._sensor_rgb(s.id)
+            if s.kind == "space":
+                _sphere(e, pos[s.id], 1800.0, rgb)
+            else:
+                c = e.cubes.add()
+                c.pose.position.x, c.pose.position.y = float(s.x_km), float(s.y_km)
+                q = quaternion_z(math.atan2(s.y_km, s.x_km))
+                c.pose.orientation.x, c.pose.orientation.y, c.pose.orientation.z, c.pose.orientation.w = (float(v) for v in q)
+                c.size.x = c.size.y = c.size.z = 1200.0
+                _colour(c.color, rgb)
+            _text(e, pos[s.id], f"V{s.id}", rgb=(0.05, 0.05, 0.3))
+        e = _entity(up, ns, FRAME_INERTIAL, "links", locked=False)
+        if links is not None:
+            a, b = array(links, "a"), array(links, "b")
+            if a.size:
+                seg = np.array([[pos[int(i)], pos[int(j)]] for i, j in zip(a, b) if int(i) in pos and int(j) in pos])
+                if seg.size:
+                    _line(e, self.LinePrimitive, self.LinePrimitive.LINE_LIST, seg.reshape(-1, 2), _RGB["sky"], 1.5, 0.9)
+        self._write(TOPIC_SCENE, up, ns, step)
+
+        st = self.static
+        for s in sensors.sensors:
+            cells = np.sort(array(s, "field_of_regard"))
+            prev = self.last_for.get(s.id)
+            if prev is not None and np.array_equal(prev, cells):
+                continue
+            self.last_for[s.id] = cells
+            up = self.SceneUpdate()
+            e = _entity(up, ns, FRAME_FIXED, f"field_of_regard:{s.id}", locked=True)
+            if cells.size and st.r_inner is not None:
+                tri = e.triangles.add()
+                tri.pose.orientation.w = 1.0
+                _points(tri, cell_triangles(st.r_inner[cells], st.r_outer[cells], st.theta_start[cells],
+                                            st.theta_end[cells], self.max_step_rad).reshape(-1, 2), z=-10.0)
+                _colour(tri.color, self._sensor_rgb(s.id), 0.3)
+            self._write(f"{TOPIC_FOR_PREFIX}{s.id}", up, ns, step)
+        self.steps += 1
+
+
+# ---------------------------------------------------------------------------------
+# The export
+# ---------------------------------------------------------------------------------
+
+
+def _check_paths(in_path, out_path) -> tuple[Path, Path]:
+    src, dst = Path(in_path), Path(out_path)
+    if not src.is_file():
+        raise InputError(f"input: {str(src)!r} does not exist or is not a file")
+    with open(src, "rb") as fh:
+        if fh.read(8) != b"\x89MCAP0\r\n":
+            raise InputError(f"input: {str(src)!r} is not an MCAP file (bad magic)")
+    if dst.suffix != ".mcap":
+        raise InputError(f"output: {str(dst)!r}: expected a file name ending in .mcap")
+    if dst.exists() and dst.resolve() == src.resolve():
+        raise InputError(f"output: {str(dst)!r} is the input file; expected another path")
+    parent = dst.parent if str(dst.parent) else Path(".")
+    if not parent.is_dir():
+        raise InputError(f"output: {str(dst)!r}: directory {str(parent)!r} does not exist")
+    if dst.is_dir():
+        raise InputError(f"output: {str(dst)!r} is a directory; expected a file name")
+    return src, dst
+
+
+def export_foxglove(in_path, out_path, *, max_arc_step_deg: float = 5.0) -> ExportResult:
+    """Copy recording ``in_path`` to ``out_path`` with the Foxglove topics added (see the module doc).
+
+    Raises ``InputError`` for a missing / non-MCAP input, an output that is not a
+    ``.mcap`` name in an existing directory, or an input without ssa-sim topics. The
+    output is written to a hidden temporary file and renamed at the end; nothing is
+    left behind on error.
+    """
+    from mcap.exceptions import McapError
+    from mcap.records import Attachment, Channel, Message, Metadata, Schema
+    from mcap.stream_reader import StreamReader
+    from mcap.writer import Writer
+    from mcap_protobuf.decoder import DecoderFactory
+
+    from ssa import __version__
+    from ssa.recording import array
+
+    if not max_arc_step_deg > 0:
+        raise ValueError(f"max_arc_step_deg: {max_arc_step_deg!r}; expected > 0")
+    src, dst = _check_paths(in_path, out_path)
+    tmp = dst.with_name(f".{dst.name}.{os.getpid()}.partial")
+    decoders = DecoderFactory()
+    schemas: dict[int, Schema] = {}
+    channels: dict[int, Channel] = {}
+    schema_map: dict[int, int] = {}
+    channel_map: dict[int, int] = {}
+    decode_topics = {"/ssa/domain", "/ssa/config", "/ssa/truth", "/ssa/sensors", "/ssa/links"}
+    static = _Static()
+    copied = 0
+    truncated = False
+    pending: dict = {}
+    pending_step = None
+    try:
+        with open(src, "rb") as fin, open(tmp, "wb") as fout:
+            w = Writer(fout)
+            w.start(profile="", library=f"ssa-sim {__version__} (export-foxglove)")
+            scene = _SceneWriter(w, static, math.radians(max_arc_step_deg))
+
+            def flush():
+                nonlocal pending, pending_step
+                if pending_step is not None and "truth" in pending and "sensors" in pending:
+                    scene.write_step(pending_step, pending["ns"], pending["truth"], pending["sensors"],
+                                     pending.get("links"))
+                pending, pending_step = {}, None
+
+            records = StreamReader(fin, record_size_limit=None).records
+            while True:
+                try:
+                    rec = next(records)
+                except StopIteration:
+                    break
+                except (McapError, EOFError, OSError, ValueError, struct.error) as exc:
+                    if not channels:
+                        raise InputError(f"input: {str(src)!r} could not be read as MCAP: {exc}") from exc
+                    truncated = True  # a killed run: export everything up to the last complete record
+                    break
+                if isinstance(rec, Schema):
+                    schemas[rec.id] = rec
+                    if rec.id not in schema_map and rec.id != 0:
+                        schema_map[rec.id] = w.register_schema(rec.name, rec.encoding, rec.data)
+                elif isinstance(rec, Channel):
+                    channels[rec.id] = rec
+                    if rec.id not in channel_map:
+                        channel_map[rec.id] = w.register_channel(rec.topic, rec.message_encoding,
+                                                                 schema_map.get(rec.schema_id, 0), rec.metadata)
+                elif isinstance(rec, Message):
+                    ch = channels[rec.channel_id]
+                    w.add_message(channel_map[rec.channel_id], rec.log_time, rec.data, rec.publish_time,
+                                  rec.sequence)
+                    copied += 1
+                    if ch.topic not in decode_topics:
+                        continue
+                    msg = decoders.decoder_for(ch.message_encoding, schemas.get(ch.schema_id))(rec.data)
+                    if ch.topic == "/ssa/domain":
+                        static.r_inner, static.r_outer = array(msg, "r_inner_km"), array(msg, "r_outer_km")
+                        static.theta_start = array(msg, "theta_start_rad")
+                        static.theta_end = array(msg, "theta_end_rad")
+                    elif ch.topic == "/ssa/config":
+                        static.sensor_ids = [int(s.id) for s in msg.sensors]
+                    else:
+                        if msg.step != pending_step:
+                            flush()
+                            pending_step = int(msg.step)
+                            pending["ns"] = rec.log_time
+                        pending[ch.topic.rsplit("/", 1)[-1]] = msg
+                elif isinstance(rec, Metadata):
+                    w.add_metadata(rec.name, dict(rec.metadata))
+                elif isinstance(rec, Attachment):
+                    w.add_attachment(rec.create_time, rec.log_time, rec.name, rec.media_type, rec.data)
+            flush()
+            if scene.steps == 0:
+                raise InputError(f"input: {str(src)!r} has no ssa-sim steps (/ssa/truth and /ssa/sensors)")
+            w.add_metadata("ssa-sim-foxglove", {
+                "source": src.name, "steps": str(scene.steps), "units": "km, rad; 1 scene unit = 1 km",
+                "frames": f"{FRAME_INERTIAL} (root) -> {FRAME_FIXED} (rotation by the Earth angle about z)",
+                "topics": ", ".join(sorted(scene.counts)), "input_truncated": str(truncated).lower(),
+            })
+            w.finish()
+            fout.flush()
+            os.fsync(fout.fileno())
+        os.replace(tmp, dst)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    return ExportResult(path=dst, steps=scene.steps, copied_messages=copied, foxglove_messages=dict(scene.counts),
+                        truncated=truncated)
