@@ -57,9 +57,9 @@ def test_matches_numerical_integration_over_ten_periods(fp_raise, name):
 def test_curtis_example_3_7():
     # Curtis, Orbital Mechanics for Engineering Students, Ex. 3.7 (mu = 398600):
     # r0 = (7000, -12124) km, v0 = (2.6679, 4.6210) km/s; after 60 min
-    # r = (-3297.8, 7413.4) km, v = (-8.2977, -0.96309) km/s. The book's v_y carries
-    # ~1e-3 km/s of rounding from its 5-digit f, g coefficients (an integration gives
-    # -0.96404), hence the looser velocity tolerance.
+    # r = (-3297.8, 7413.4) km, v = (-8.2977, -0.96309) km/s. The book's v_y is 1e-3
+    # km/s off an independent integration (-0.96404; presumably rounding in the
+    # book's intermediate values), hence the looser velocity tolerance.
     pop = OrbitPopulation.from_state([7000.0, -12124.0], [2.6679, 4.6210], mu=398600.0)
     r, v = pop.propagate(60 * u.min)
     np.testing.assert_allclose(r[0], [-3297.8, 7413.4], rtol=0, atol=0.5)
