@@ -518,6 +518,12 @@ def _check_step(rec, step) -> int:
     return step
 
 
+def _step_number(rec, index: int) -> int:
+    """The recorded step number at position ``index`` (equal to it unless the file skips steps)."""
+    steps = getattr(rec, "steps", None)
+    return int(steps[index]) if steps is not None else int(index)
+
+
 def _check_sensors(rec, sensor_ids) -> list[int]:
     known = [int(s) for s in rec.sensor_ids]
     if sensor_ids is None:
@@ -555,13 +561,13 @@ def architecture_figure(rec, step: int = 0, *, frame: str = "fixed", tracks: boo
     truth = rec.truth_tracks()
     sens = rec.sensor_tracks()
     theta = np.asarray(rec.earth_angle(), dtype=float)
-    view = rec.step_view(step)
+    view = rec.step_view(_step_number(rec, step))
     sids = [int(s) for s in rec.sensor_ids]
     kinds = {int(s.id): s.kind for s in rec.sensors}
     fors = [np.asarray(view.fields_of_regard.get(s, np.zeros(0, np.int64))) for s in sids]
     name = _scenario_name(rec)
     fname = "Earth-fixed" if frame == "fixed" else "inertial"
-    title = (f"{name + ': ' if name else ''}architecture at step {step}, "
+    title = (f"{name + ': ' if name else ''}architecture at step {_step_number(rec, step)}, "
              f"t = {rec.t_s[step] / 3600.0:.2f} h ({fname} frame)")
     return draw_architecture(
         CellBounds.from_recording(rec), earth_angle_rad=float(theta[step]),
@@ -612,10 +618,10 @@ def map_figure(rec, sensor_id: int | None = None, step: int = -1, *, decisions: 
     """Sensor ``sensor_id``'s uncertainty map after ``step`` (default: the last), with its decisions."""
     step = _check_step(rec, step)
     sid = _check_sensors(rec, sensor_id)[0]
-    h = map_entropy(rec.belief(sid, step))
+    h = map_entropy(rec.belief(sid, _step_number(rec, step)))
     dc = dv = None
     if decisions:
-        view = rec.step_view(step)
+        view = rec.step_view(_step_number(rec, step))
         dc, dv = view.decisions.get(sid, (np.zeros(0, np.int64), np.zeros(0, np.uint8)))
     orf = lab = None
     if objects and len(rec.object_ids):
@@ -627,7 +633,7 @@ def map_figure(rec, sensor_id: int | None = None, step: int = -1, *, decisions: 
     return draw_map(CellBounds.from_recording(rec), h, n_states=rec.n_states, decided_cells=dc, decisions=dv,
                     object_r_fixed=orf, object_labels=lab,
                     title=(f"{name + ': ' if name else ''}uncertainty map of {_sensor_label(rec, sid)}, "
-                           f"step {step}, t = {rec.t_s[step] / 3600.0:.2f} h"), ax=ax)
+                           f"step {_step_number(rec, step)}, t = {rec.t_s[step] / 3600.0:.2f} h"), ax=ax)
 
 
 def errors_figure(rec, sensor_ids=None, *, combine: bool = False, ax=None) -> Figure:
@@ -741,7 +747,7 @@ def animate_map(rec, sensor_id: int, path, *, steps=None, fps: int = 8, dpi: int
     writer = animation.writers[writer_name](fps=fps)
     with writer.saving(fig, str(path), dpi=dpi):
         for s in steps:
-            pc.set_array(map_entropy(rec.belief(sid, s)))
+            pc.set_array(map_entropy(rec.belief(sid, _step_number(rec, s))))
             ax.set_title(f"uncertainty map of {_sensor_label(rec, sid)}, t = {rec.t_s[s] / 3600.0:.2f} h")
             writer.grab_frame()
     return len(steps)

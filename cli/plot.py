@@ -1,0 +1,101 @@
+"""``ssa-sim plot``: draw one figure of a recording to PNG, SVG or PDF (``ssa.plots``)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import warnings
+from pathlib import Path
+
+from ssa.errors import InputError
+
+FIGURES = ("architecture", "cell", "map", "errors", "metrics")
+_FLAGS = {"step": "--step", "cell": "--cell", "sensor": "--sensor", "sensor_id": "--sensor", "states": "--state", "frame": "--frame",
+          "output": "--output"}
+
+
+def register(sub: argparse._SubParsersAction) -> None:
+    p = sub.add_parser(
+        "plot",
+        help="draw a figure of a recording (architecture, cell, map, errors, metrics)",
+        description="Draw one figure of an ssa-sim recording: 'architecture' (grid, sensors, fields of "
+        "regard, objects and tracks at --step, seed Figure 5.11), 'cell' (P(X = k) and entropy over time "
+        "for --cell, Figures 5.12-5.15), 'map' (a sensor's uncertainty map at --step, default the last), "
+        "'errors' (missed / false / misclassified cells over time, Figure 5.4) or 'metrics' (J and "
+        "c_obs over time). The output format follows the extension: .png, .svg or .pdf.",
+    )
+    p.add_argument("recording", metavar="FILE", help="ssa-sim recording (.mcap)")
+    p.add_argument("--figure", required=True, choices=FIGURES, help="which figure")
+    p.add_argument("-o", "--output", required=True, metavar="OUT", help="image file: .png, .svg or .pdf")
+    p.add_argument("--step", type=int, metavar="N", help="step index (architecture: default 0; map: default the "
+                   "last; negative counts from the end)")
+    p.add_argument("--cell", type=int, metavar="C", help="cell index (required for --figure cell)")
+    p.add_argument("--sensor", type=int, metavar="S", help="sensor id (map: default the first sensor; cell, "
+                   "errors, metrics: only this sensor)")
+    p.add_argument("--state", type=int, metavar="K", help="cell: the state k of P(X = k) (default: the class "
+                   "of an object starting in the cell, else 0)")
+    p.add_argument("--frame", choices=("fixed", "inertial"), default="fixed",
+                   help="architecture: Earth-fixed (default) or inertial frame")
+    p.add_argument("--sum", action="store_true", help="errors: sum the counts over the sensors")
+    p.add_argument("--dpi", type=int, default=100, help="PNG resolution (default 100)")
+    p.set_defaults(func=run)
+
+
+def _input_error(exc: ValueError) -> InputError:
+    """A library ValueError as an InputError naming the command-line flag."""
+    msg = str(exc)
+    head, sep, rest = msg.partition(":")
+    flag = _FLAGS.get(head.strip())
+    return InputError(f"{flag}:{rest}" if sep and flag else msg)
+
+
+def run(args) -> int:
+    from ssa import plots
+
+    out = Path(args.output)
+    try:
+        plots._format_of(out)
+    except ValueError as exc:
+        raise _input_error(exc) from None
+    parent = out.parent if str(out.parent) else Path(".")
+    if not parent.is_dir():
+        raise InputError(f"--output: {str(out)!r}: directory {str(parent)!r} does not exist")
+    if out.is_dir():
+        raise InputError(f"--output: {str(out)!r} is a directory; expected a file name")
+    if args.figure == "cell" and args.cell is None:
+        raise InputError("--cell: required for --figure cell")
+    if args.dpi < 10 or args.dpi > 1200:
+        raise InputError(f"--dpi: {args.dpi}; expected 10..1200")
+    unused = [f for f, v, ok in [("--cell", args.cell, {"cell"}), ("--state", args.state, {"cell"}),
+                                 ("--sum", args.sum or None, {"errors"}),
+                                 ("--step", args.step, {"architecture", "map"})]
+              if v is not None and args.figure not in ok]
+    if unused:
+        raise InputError(f"{unused[0]}: does not apply to --figure {args.figure}")
+
+    from ssa.replay import RecordingWarning, open_recording
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", RecordingWarning)
+        rec = open_recording(args.recording)
+    for w in caught:
+        print(f"ssa-sim: warning: {w.message}", file=sys.stderr)
+    kw = {}
+    if args.figure == "architecture":
+        kw["frame"] = args.frame
+    if args.figure == "cell" and args.state is not None:
+        kw["states"] = [args.state]
+    if args.figure == "errors":
+        kw["combine"] = args.sum
+    try:
+        fig = plots.render(rec, args.figure, step=args.step, cell=args.cell, sensor=args.sensor, **kw)
+    except InputError:
+        raise
+    except ValueError as exc:
+        raise _input_error(exc) from None
+    try:
+        plots.save_figure(fig, out, dpi=args.dpi)
+    except BaseException:
+        out.unlink(missing_ok=True)
+        raise
+    return 0
