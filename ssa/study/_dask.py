@@ -45,7 +45,7 @@ def run_dask(fn, items, engine, warm, bar):
     prefix = new_key("ssa-study")
     try:
         try:
-            client.wait_for_workers(1, timeout=CONNECT_TIMEOUT_S)
+            client.wait_for_workers(engine.workers if cluster is not None else 1, timeout=CONNECT_TIMEOUT_S)
         except TimeoutError:
             raise InputError(f"--scheduler {engine.address}: no worker joined within {CONNECT_TIMEOUT_S} s") from None
         if warm is not None:

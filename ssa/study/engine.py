@@ -128,7 +128,7 @@ class TaskOutcome:
     value: Any = None
     error: str = ""  # "ExceptionType: message" ("" when ok)
     traceback: str = ""
-    worker: str = ""  # host:pid of the worker process
+    worker: str = ""  # host:pid of the worker process, or the Dask worker's address
     t_start: float = float("nan")  # time.time() in the worker [s]
     t_end: float = float("nan")
 
@@ -155,9 +155,20 @@ class EngineReport:
         return (self.workers * self.span_s - self.busy_s) / self.busy_s if self.busy_s > 0 else float("nan")
 
 
+def _where() -> str:
+    """The Dask worker's address inside a Dask worker, else host:pid."""
+    dist = sys.modules.get("distributed")
+    if dist is not None:
+        try:
+            return dist.get_worker().address
+        except ValueError:  # not inside a Dask task
+            pass
+    return f"{socket.gethostname()}:{os.getpid()}"
+
+
 def _guarded(fn: Callable, index: int, item) -> TaskOutcome:
     t0 = time.time()
-    where = f"{socket.gethostname()}:{os.getpid()}"
+    where = _where()
     try:
         value = fn(item)
     except Exception as exc:  # noqa: BLE001 - reported per task, the study goes on
