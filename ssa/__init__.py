@@ -1,3 +1,59 @@
-"""ssa-sim: space situational awareness simulation (Wang 2011, ch. 2.4 and 5)."""
+"""ssa-sim: space situational awareness simulation (Wang 2011, ch. 2.4 and 5).
+
+The one-screen facade::
+
+    import ssa
+    scenario = ssa.load_scenario("sbss-paper")          # a built-in name or a TOML path
+    result = ssa.simulate(scenario, record="run.mcap")   # per-step metrics as (T, S) arrays
+
+Everything else lives in the submodules: ``ssa.scenario`` (schema, overrides),
+``ssa.build`` (scenario -> world), ``ssa.simulation`` (the loop), ``ssa.recording``
+(MCAP), ``ssa.decision`` and ``ssa.belief`` (the decision core), ``ssa.gridstudy``.
+"""
+
+from __future__ import annotations
 
 __version__ = "0.1.0"
+
+__all__ = ["__version__", "load_scenario", "simulate"]
+
+
+def load_scenario(path_or_name):
+    """Load and validate a scenario: an existing TOML file, else a built-in name."""
+    from ssa.scenario import load_scenario as _load
+
+    return _load(path_or_name)
+
+
+def simulate(scenario, *, record=None, progress: bool = False, should_stop=None):
+    """Run a scenario (a ``Scenario``, a path or built-in name, or a built ``World``).
+
+    ``record``: None, a path for a new MCAP recording (written under a temporary name
+    and renamed when finished), or an open ``ssa.recording.Recorder`` (the caller closes
+    it). Returns :class:`ssa.simulation.SimulationResult`. Memory is flat in duration:
+    no per-step maps are kept.
+    """
+    import os
+
+    from ssa.build import build_world
+    from ssa.recording import Recorder
+    from ssa.simulation import simulate as _simulate
+    from ssa.world import World
+
+    if isinstance(scenario, World):
+        if record is not None and not isinstance(record, Recorder):
+            raise ValueError("record: recording a World needs an open Recorder (a path needs a Scenario)")
+        return _simulate(scenario, record=record, progress=progress, should_stop=should_stop)
+    if isinstance(scenario, (str, os.PathLike)):
+        scenario = load_scenario(scenario)
+    world, run = build_world(scenario, command_line="ssa.simulate()")
+    if record is None or isinstance(record, Recorder):
+        return _simulate(world, record=record, progress=progress, should_stop=should_stop)
+    recorder = Recorder(record, run, flush_seconds=world.flush_seconds)
+    try:
+        result = _simulate(world, record=recorder, progress=progress, should_stop=should_stop)
+    except BaseException:
+        recorder.close(interrupted=True)
+        raise
+    recorder.close(interrupted=result.interrupted, outcomes=result.outcomes)
+    return result

@@ -227,3 +227,15 @@ def test_should_stop_interrupts_cleanly():
     res = simulate(world, should_stop=stop)
     assert res.interrupted and res.n_steps == 10
     assert res.metrics["J"].shape == (10, len(world.sensors))
+
+
+def test_facade_load_and_simulate_to_a_recording(tmp_path):
+    import ssa
+
+    scenario = ssa.load_scenario(DATA / "scenario_small.toml")
+    out = tmp_path / "facade.mcap"
+    res = ssa.simulate(scenario, record=out)
+    assert out.exists() and [p.name for p in tmp_path.iterdir()] == ["facade.mcap"]
+    assert res.n_steps == scenario.simulation.n_steps
+    again = ssa.simulate(DATA / "scenario_small.toml")
+    np.testing.assert_array_equal(res.metrics["n_obs_total"], again.metrics["n_obs_total"])
