@@ -28,8 +28,10 @@ Queries (each decodes only its topics and caches what it can)
     rec.iter_beliefs(sensor_id=None, start=None, stop=None) -> (step, maps (S', N, K)) per step, one pass
     rec.cell_series(cell, sensor_id=None) -> CellSeries(cell, steps, t_s (T,), sensor_ids (S',),
         probabilities (S', T, K), entropy (S', T) [nats])
+    rec.cell_series_batch(cells, sensor_id=None) -> {cell: CellSeries}, one pass for several cells
     rec.cell_activity(cell, sensor_id=None) -> CellActivity(cell, steps, t_s, sensor_ids, in_view (S', T) bool,
         looks (S', T) int8 (-1 no look), decision (S', T) int8 (-1 undecided))
+    rec.cell_activity_batch(cells, sensor_id=None) -> {cell: CellActivity}
     rec.metrics() -> Metrics(steps, t_s (T,), sensor_ids (S,), arrays {name: (T, S)}, shared_cells (T,))
         names: J, c_obs, n_obs_step, n_obs_total, n_fused_step, n_decided, missed, false, misclassified
     rec.decision_errors() -> {"missed", "false", "misclassified": (T, S)}

@@ -138,6 +138,8 @@ class McapFile:
                     self._reset()
             elif summary_start == 0:
                 self.index_note = "no summary section"
+            else:
+                self.index_note = "no valid footer at the end of the file; index rebuilt from the data section"
             if not self.finished:
                 self._walk()
             self._index_unindexed_chunks()

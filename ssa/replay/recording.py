@@ -529,12 +529,22 @@ class Recording:
         ``sensor_id``: one id, a list of ids, or None (all sensors, run order). One pass
         over ``/ssa/belief`` (and the keyframes, which are authoritative where present).
         """
-        cell = self._check_cell(cell)
-        rows = self._valid_rows(sensor_id)
+        return self._series([self._check_cell(cell)], self._valid_rows(sensor_id))[0]
+
+    @_guarded("reading cells' time series")
+    def cell_series_batch(self, cells, sensor_id=None) -> dict[int, CellSeries]:
+        """:meth:`cell_series` of several cells in one pass: {cell: CellSeries}."""
+        cells = sorted({self._check_cell(c) for c in np.atleast_1d(cells).tolist()})
+        return dict(zip(cells, self._series(cells, self._valid_rows(sensor_id))))
+
+    def _series(self, cells: list[int], rows: list[int]) -> list[CellSeries]:
         self._need_steps()
-        S, T, K = len(rows), self.n_steps, self.n_states
-        out = np.empty((S, T, K))
-        cur = np.empty((S, K))
+        S, T, K, C = len(rows), self.n_steps, self.n_states, len(cells)
+        out = np.empty((S, C, T, K))
+        cur = np.empty((S, C, K))
+        col = np.full(self.n_cells, -1, dtype=np.int64)
+        col[cells] = np.arange(C)
+        want = np.array(cells, dtype=np.int64)
         ev = self._events(int(self._lt[-1]), int(self._lt[0]))
         lt_pos = {lt: i for i, lt in enumerate(self._lt.tolist())}
         for n, (lt, kind, i) in enumerate(ev):
@@ -544,22 +554,25 @@ class Recording:
                     raise self._bad(f"keyframe at step {msg.step} has the wrong shape")
                 self._check_ids(msg, "/ssa/belief_keyframe")
                 for m, r in enumerate(rows):
-                    p = msg.sensors[r].probabilities
-                    if len(p) != self.n_cells * K * 8:
+                    p = np.frombuffer(msg.sensors[r].probabilities, "<f8")
+                    if p.size != self.n_cells * K:
                         raise self._bad(f"keyframe at step {msg.step}: a map of the wrong size")
-                    cur[m] = np.frombuffer(p, "<f8", count=K, offset=cell * K * 8)
+                    cur[m] = p.reshape(-1, K)[want]
             else:
                 msg = self._fetch("/ssa/belief", i)
                 self._check_ids(msg, "/ssa/belief")
                 for m, r in enumerate(rows):
-                    cells, probs = self._delta(msg, r)
-                    hit = np.flatnonzero(cells == cell)
-                    if len(hit):
-                        cur[m] = probs[hit[-1]]
+                    changed, probs = self._delta(msg, r)
+                    j = col[changed]
+                    hit = j >= 0
+                    if hit.any():
+                        cur[m, j[hit]] = probs[hit]
             if lt in lt_pos and (n + 1 == len(ev) or ev[n + 1][0] != lt):
-                out[:, lt_pos[lt]] = cur
-        return CellSeries(cell=cell, steps=self.steps.copy(), t_s=self.t_s.copy(),
-                          sensor_ids=self.sensor_ids[rows], probabilities=out, entropy=_entropy(out))
+                out[:, :, lt_pos[lt]] = cur
+        H = _entropy(out)
+        return [CellSeries(cell=c, steps=self.steps.copy(), t_s=self.t_s.copy(), sensor_ids=self.sensor_ids[rows],
+                           probabilities=np.ascontiguousarray(out[:, k]), entropy=np.ascontiguousarray(H[:, k]))
+                for k, c in enumerate(cells)]
 
     @_guarded("reading a cell's activity")
     def cell_activity(self, cell: int, sensor_id=None) -> CellActivity:
@@ -569,30 +582,42 @@ class Recording:
         (S', T) int8: the state the sensor's own look saw (-1: no look); ``decision``
         (S', T) int8: the sensor's current decision for the cell (-1: undecided).
         """
-        cell = self._check_cell(cell)
-        rows = self._valid_rows(sensor_id)
-        T = self.n_steps
-        in_view = np.zeros((len(rows), T), dtype=bool)
-        looks = np.full((len(rows), T), -1, dtype=np.int8)
-        decision = np.full((len(rows), T), -1, dtype=np.int8)
+        return self._activity([self._check_cell(cell)], self._valid_rows(sensor_id))[0]
+
+    @_guarded("reading cells' activity")
+    def cell_activity_batch(self, cells, sensor_id=None) -> dict[int, CellActivity]:
+        """:meth:`cell_activity` of several cells in one pass: {cell: CellActivity}."""
+        cells = sorted({self._check_cell(c) for c in np.atleast_1d(cells).tolist()})
+        return dict(zip(cells, self._activity(cells, self._valid_rows(sensor_id))))
+
+    def _activity(self, cells: list[int], rows: list[int]) -> list[CellActivity]:
+        T, S, C, N = self.n_steps, len(rows), len(cells), self.n_cells
+        in_view = np.zeros((S, C, T), dtype=bool)
+        looks = np.full((S, C, T), -1, dtype=np.int8)
+        decision = np.full((S, C, T), -1, dtype=np.int8)
+        want = np.array(cells, dtype=np.int64)
+        dense = np.full(N, -1, dtype=np.int8)
         topic_rows = {t: self._rows[t] for t in ("/ssa/sensors", "/ssa/decisions")}
         for topic, i, msg in self._scan(topic_rows):
             self._check_ids(msg, topic)
             for m, r in enumerate(rows):
                 e = msg.sensors[r]
                 if topic == "/ssa/sensors":
-                    in_view[m, i] = cell in self._cells(e, "field_of_regard", topic)
+                    dense[:] = 0
+                    dense[self._cells(e, "field_of_regard", topic)] = 1
+                    in_view[m, :, i] = dense[want] == 1
                     obs = self._cells(e, "observed", topic)
-                    hit = np.flatnonzero(obs == cell)
-                    if len(hit):
-                        looks[m, i] = self._states(e.values, obs.size, "/ssa/sensors values")[hit[-1]]
+                    dense[:] = -1
+                    dense[obs] = self._states(e.values, obs.size, "/ssa/sensors values")
+                    looks[m, :, i] = dense[want]
                 else:
                     dc = self._cells(e, "cells", topic)
-                    hit = np.flatnonzero(dc == cell)
-                    if len(hit):
-                        decision[m, i] = self._states(e.decisions, dc.size, "/ssa/decisions")[hit[-1]]
-        return CellActivity(cell=cell, steps=self.steps.copy(), t_s=self.t_s.copy(),
-                            sensor_ids=self.sensor_ids[rows], in_view=in_view, looks=looks, decision=decision)
+                    dense[:] = -1
+                    dense[dc] = self._states(e.decisions, dc.size, "/ssa/decisions")
+                    decision[m, :, i] = dense[want]
+        return [CellActivity(cell=c, steps=self.steps.copy(), t_s=self.t_s.copy(), sensor_ids=self.sensor_ids[rows],
+                             in_view=in_view[:, k].copy(), looks=looks[:, k].copy(), decision=decision[:, k].copy())
+                for k, c in enumerate(cells)]
 
     # -- per-step topics ---------------------------------------------------------------
 
