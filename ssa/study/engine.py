@@ -9,8 +9,9 @@ raises is reported (``ok=False``, the error text and traceback) and the others g
 - ``Engine.process(K)``: ``concurrent.futures.ProcessPoolExecutor`` with K workers and
   the ``forkserver`` start method (``spawn`` if unavailable). Not ``fork``: a forked
   child of a process whose numba threading layer or other threads are running can hang.
-  The fork server preloads ``ssa.study.runs`` so each worker starts with the simulator
-  imported (see docs/montecarlo.md for the measured start-up times).
+  The fork server preloads ``ssa.study._forkserver`` so each worker starts with the
+  simulator imported and astropy's IERS table read (see docs/montecarlo.md for the
+  measured start-up times).
 - ``Engine.dask(address)``: an existing ``distributed`` scheduler; ``Engine.dask_local(N)``
   a ``LocalCluster(n_workers=N, processes=True, threads_per_worker=1)`` on 127.0.0.1
   with the dashboard off, closed afterwards. Needs the ``distributed`` package.
@@ -33,8 +34,8 @@ from typing import Any, Callable, Iterable
 
 from ssa.errors import InputError
 
-#: modules the fork server imports once, so workers start with them loaded
-PRELOAD = ["ssa.study.runs", "ssa.simulation", "ssa.build", "ssa.scenario"]
+#: modules the fork server imports once, so workers start with them loaded (and the IERS table read)
+PRELOAD = ["ssa.study._forkserver"]
 
 
 @dataclass(frozen=True)
@@ -177,15 +178,16 @@ def _guarded(fn: Callable, index: int, item) -> TaskOutcome:
     return TaskOutcome(index, True, value, "", "", where, t0, time.time())
 
 
-def init_worker(warm: tuple[Callable, tuple] | None) -> None:
-    """Per worker process: numba on one thread, then the warm-up call (errors ignored:
-    the first task then pays for the compilation or reports the real error)."""
-    try:
-        import numba
+def init_worker(warm: tuple[Callable, tuple] | None, one_thread: bool = True) -> None:
+    """Per worker process: numba on one thread (``one_thread``), then the warm-up call
+    (errors ignored: the first task then pays for the compilation or reports the real error)."""
+    if one_thread:
+        try:
+            import numba
 
-        numba.set_num_threads(1)
-    except Exception:  # noqa: BLE001
-        pass
+            numba.set_num_threads(1)
+        except Exception:  # noqa: BLE001
+            pass
     if warm is not None:
         fn, args = warm
         try:
@@ -225,7 +227,7 @@ def run_tasks(fn: Callable, items: Iterable, engine: Engine | None = None, *,
     bar = _progress_bar(len(items), progress, desc)
     try:
         if engine.kind == "serial":
-            init_worker(warm)
+            init_worker(warm, one_thread=False)  # the caller's numba settings stay as they are
             outcomes = []
             for i, item in enumerate(items):
                 outcomes.append(_guarded(fn, i, item))
