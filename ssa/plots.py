@@ -465,8 +465,10 @@ def draw_errors(t_s, missed, false, misclassified, *, sensor_labels: Sequence[st
     bot.set_ylabel("cells")
     bot.set_title("(b) incorrect classifications" + (f", {sensor_labels[0]}" if one else ""), fontsize=10)
     bot.set_xlabel(xlabel)
-    for a in (top, bot):
-        a.set_ylim(bottom=0)
+    peaks = (max(float(np.nanmax(arrays["missed"], initial=0)), float(np.nanmax(arrays["false"], initial=0))),
+             float(np.nanmax(arrays["misclassified"], initial=0)))
+    for a, peak in zip((top, bot), peaks):
+        a.set_ylim(0, max(1.0, peak) * 1.08)  # counts: at least 0..1 when nothing went wrong
         a.grid(alpha=0.3)
         a.legend(fontsize=7.5, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
         a.yaxis.get_major_locator().set_params(integer=True)

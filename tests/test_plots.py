@@ -351,6 +351,9 @@ def test_errors_summed_and_shape_checks():
     assert np.allclose(top.lines[0].get_ydata(), mi.sum(1))
     with pytest.raises(ValueError, match="misclassified"):
         plots.draw_errors(t, mi, fa, mc[:, :2], sensor_labels=["a", "b", "c"])
+    zero = np.zeros((t.size, 1))
+    _, bot = plots.draw_errors(t, zero, zero, zero, sensor_labels=["V1"]).axes
+    assert bot.get_ylim()[1] >= 1.0  # a count axis, not 0..0.05
 
 
 def test_metrics_j_and_c_obs_per_sensor():
