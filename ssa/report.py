@@ -53,13 +53,27 @@ def _img(fig, alt: str, caption: str, dpi: int) -> str:
             f"<figcaption>{html.escape(caption)}</figcaption></figure>")
 
 
+class _Cell(str):
+    """A table cell with a CSS class (its text is still escaped)."""
+
+    css: str = ""
+
+    @classmethod
+    def of(cls, text, css: str) -> "_Cell":
+        c = cls(text)
+        c.css = css
+        return c
+
+
 def _table(header: list[str], rows: list[list], numeric: set[int] = frozenset()) -> str:
     th = "".join(f"<th>{html.escape(h)}</th>" for h in header)
     body = []
     for r in rows:
-        cells = "".join(f'<td class="n">{html.escape(str(v))}</td>' if i in numeric else f"<td>{html.escape(str(v))}</td>"
-                        for i, v in enumerate(r))
-        body.append(f"<tr>{cells}</tr>")
+        cells = []
+        for i, v in enumerate(r):
+            css = " ".join(c for c in ("n" if i in numeric else "", getattr(v, "css", "")) if c)
+            cells.append(f'<td class="{css}">{html.escape(str(v))}</td>' if css else f"<td>{html.escape(str(v))}</td>")
+        body.append(f"<tr>{''.join(cells)}</tr>")
     return f"<table><thead><tr>{th}</tr></thead><tbody>{''.join(body)}</tbody></table>"
 
 
@@ -86,8 +100,10 @@ def _summary(rec) -> str:
     rows = [
         ["scenario", md.get("scenario_name", "?")],
         ["seed", md.get("seed", "?")],
-        ["status", status + (" (file truncated)" if getattr(rec, "truncated", False) else "")],
-        ["steps recorded", f"{T}" + (f" of {md['n_steps']}" if "n_steps" in md else "")],
+        ["status", _Cell.of(status + (" (file truncated)" if getattr(rec, "truncated", False) else ""),
+                            f"status-{status}")],
+        ["steps recorded", f"{T}" + (f" of {rec.n_steps_planned} planned" if getattr(rec, "n_steps_planned", T) != T
+                                     else "")],
         ["time step", f"{float(rec.step_s):g} s"],
         ["simulated time", f"{t_end / 3600.0:.2f} h ({_hours(t_end)})"],
         ["cells x states", f"{rec.n_cells} x {rec.n_states}"],
@@ -96,8 +112,6 @@ def _summary(rec) -> str:
         ["command line", md.get("command_line", "?")],
     ]
     out = _table(["", ""], rows)
-    out = out.replace(f"<td>{html.escape(rows[2][1])}</td>",
-                      f'<td class="status-{html.escape(status)}">{html.escape(rows[2][1])}</td>', 1)
     text = getattr(rec, "scenario_text", "") or md.get("scenario", "")
     if text:
         out += f"<details><summary>scenario TOML</summary><pre>{html.escape(text)}</pre></details>"
@@ -120,10 +134,7 @@ def _sensor_table(rec, m) -> str:
 
 
 def _outcomes(rec) -> dict[int, object]:
-    try:
-        out = rec.object_outcomes()
-    except Exception:  # noqa: BLE001 - a truncated file may have no summary; the table then says unknown
-        return {}
+    out = rec.object_outcomes()  # from /ssa/summary, or recomputed from the steps of a truncated file
     if isinstance(out, dict):
         return {int(k): v for k, v in out.items()}
     return {int(o.id): o for o in out}

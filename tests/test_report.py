@@ -20,7 +20,7 @@ def html_text(tmp_path_factory):
     path = d / "run.mcap"
     assert main(["run", "sbss-paper", "--duration", "14400", "--step", "300", "-q", "-o", str(path)]) == 0
     rec = open_recording(path)
-    out = report.write_report(rec, d / "rep", dpi=60)
+    out = report.write_report(rec, d / "rep", dpi=60, title="sbss <run> & report")
     assert out == d / "rep" / "index.html"
     return out.read_text(encoding="utf-8"), rec
 
@@ -92,10 +92,9 @@ def test_tables_one_row_per_sensor_and_object(html_text):
     assert f"<td>steps recorded</td><td>{rec.n_steps}" in text
 
 
-def test_text_is_escaped(tmp_path, html_text):
-    _, rec = html_text
-    text = report.render_html(rec, title="<b>&", dpi=30)
-    assert "<title>&lt;b&gt;&amp;</title>" in text
+def test_text_is_escaped(html_text):
+    text, _ = html_text
+    assert "<title>sbss &lt;run&gt; &amp; report</title>" in text and "<run>" not in text
 
 
 def test_write_report_refuses_a_file_and_leaves_nothing(tmp_path, html_text):
@@ -107,3 +106,28 @@ def test_write_report_refuses_a_file_and_leaves_nothing(tmp_path, html_text):
     with pytest.raises(ValueError, match="output"):
         report.write_report(rec, tmp_path / "a" / "b")
     assert [p.name for p in tmp_path.iterdir()] == ["x"]
+
+
+def test_report_of_a_killed_run_says_so(tmp_path):
+    import warnings
+
+    from ssa.build import build_world
+    from ssa.recording import Recorder
+    from ssa.scenario import load_scenario
+    from ssa.simulation import simulate
+
+    world, run = build_world(load_scenario("sbss-paper").with_overrides(duration_s=7200.0, step_s=300.0))
+    path = tmp_path / "run.mcap"
+    rec = Recorder(path, run, flush_seconds=0)
+    result = simulate(world, record=rec)
+    rec.close(outcomes=result.outcomes)
+    cut = tmp_path / "cut.mcap"
+    data = path.read_bytes()
+    cut.write_bytes(data[: len(data) // 2])
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        partial = open_recording(cut)
+    assert partial.truncated and 0 < partial.n_steps < 25
+    text = report.render_html(partial, dpi=30)
+    assert "(file truncated)" in text and f"{partial.n_steps} of 25 planned" in text
+    assert _parse(text).sections == list(report.SECTIONS)
