@@ -14,6 +14,7 @@ from orbits.ground import GroundSites
 from orbits.population import OrbitPopulation
 from ssa.decision import make_policy
 from ssa.records import ObjectInfo, RunInfo, SensorInfo
+from ssa.transition import make_transition
 from ssa.world import SensorSet, World
 
 
@@ -88,11 +89,16 @@ def build_world(scenario, *, command_line: str = "", version: str | None = None)
         "transition": scenario.belief.transition,
         "policy": repr(policy),
     }
+    transition_model = make_transition(scenario.belief.transition, grid, sim.step_s, **(
+        {**scenario.belief.params, "prior": prior} if scenario.belief.params else {}))
+    if transition_model is not None:  # identity keeps the metadata (and the recording) as before
+        metadata["transition_params"] = transition_model.params_json()
     world = World(
         grid=grid, prior=prior, object_ids=objs.ids, object_labels=objs.labels.astype(np.int8), objects=objects,
         sensors=sensors, policy=policy, theta0=theta0, epoch_ns=sim.epoch_unix_ns, step_s=sim.step_s,
         n_steps=sim.n_steps, seed=sim.seed, keyframe_every=scenario.recording.keyframe_every,
-        flush_seconds=scenario.recording.flush_seconds, transition=scenario.belief.transition, metadata=metadata,
+        flush_seconds=scenario.recording.flush_seconds, transition=scenario.belief.transition,
+        transition_model=transition_model, metadata=metadata,
     )
     run = RunInfo(
         metadata=metadata, epoch_ns=world.epoch_ns, step_s=world.step_s, n_steps=world.n_steps,

@@ -320,10 +320,32 @@ class Decision(_Model):
         return np.asarray(self.cost, dtype=float)
 
 
-class Belief(_Model):
-    """The belief model; only the seed's identity transition for now (5.4.2)."""
+#: defaults of the keplerian-advection parameters (``ssa.transition``; kept equal there)
+ADVECTION_DEFAULTS = {"e_max": 0.05, "persistence": 0.99}
 
-    transition: Literal["identity"] = "identity"
+
+class Belief(_Model):
+    """The belief transition model (prediction step between time steps).
+
+    ``identity``: the seed's model, a cell's state never changes (5.4.2).
+    ``keplerian-advection``: beliefs drift with near-circular prograde orbits
+    (``ssa.transition``, ``docs/transition.md``), with ``e_max`` (largest eccentricity
+    assumed, in [0, 1)) and ``persistence`` (probability per step that a cell's state
+    follows the model rather than being renewed from the prior, in [0, 1]). Both are
+    optional (None: the defaults) and ignored by ``identity``, like ``samples`` is by
+    the sequential policy, so that a sweep may switch models.
+    """
+
+    transition: Literal["identity", "keplerian-advection"] = "identity"
+    e_max: float | None = Field(None, ge=0.0, lt=1.0)
+    persistence: float | None = Field(None, ge=0.0, le=1.0)
+
+    @property
+    def params(self) -> dict:
+        """Parameters of the chosen model with defaults filled in ({} for identity)."""
+        if self.transition == "identity":
+            return {}
+        return {k: (getattr(self, k) if getattr(self, k) is not None else v) for k, v in ADVECTION_DEFAULTS.items()}
 
 
 class Recording(_Model):
