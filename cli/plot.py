@@ -22,7 +22,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         "regard, objects and tracks at --step, seed Figure 5.11), 'cell' (P(X = k) and entropy over time "
         "for --cell, Figures 5.12-5.15), 'map' (a sensor's uncertainty map at --step, default the last), "
         "'errors' (missed / false / misclassified cells over time, Figure 5.4) or 'metrics' (J and "
-        "c_obs over time). The output format follows the extension: .png, .svg or .pdf.",
+        "c_obs over time). The output format follows the extension: .png, .svg or .pdf; a map can "
+        "also be animated over the run as .gif (or .mp4 where ffmpeg is installed).",
     )
     p.add_argument("recording", metavar="FILE", help="ssa-sim recording (.mcap)")
     p.add_argument("--figure", required=True, choices=FIGURES, help="which figure")
@@ -38,6 +39,8 @@ def register(sub: argparse._SubParsersAction) -> None:
                    help="architecture: Earth-fixed (default) or inertial frame")
     p.add_argument("--sum", action="store_true", help="errors: sum the counts over the sensors")
     p.add_argument("--dpi", type=int, default=100, help="PNG resolution (default 100)")
+    p.add_argument("--frames", type=int, metavar="N", help="map animation (-o OUT.gif, or OUT.mp4 with ffmpeg): "
+                   "N steps evenly spaced over the run (default 60)")
     p.set_defaults(func=run)
 
 
@@ -53,10 +56,20 @@ def run(args) -> int:
     from ssa import plots
 
     out = Path(args.output)
+    animate = out.suffix.lower() in (".gif", ".mp4")
     try:
-        plots._format_of(out)
+        if animate:
+            if args.figure != "map":
+                raise InputError(f"--output: {str(out)!r}: animations (.gif, .mp4) are for --figure map only")
+            plots.animation_writer(out)
+        else:
+            plots._format_of(out)
     except ValueError as exc:
         raise _input_error(exc) from None
+    if args.frames is not None and not animate:
+        raise InputError("--frames: only for an animated map (-o OUT.gif or OUT.mp4)")
+    if args.frames is not None and args.frames < 1:
+        raise InputError(f"--frames: {args.frames}; expected >= 1")
     parent = out.parent if str(out.parent) else Path(".")
     if not parent.is_dir():
         raise InputError(f"--output: {str(out)!r}: directory {str(parent)!r} does not exist")
@@ -80,6 +93,8 @@ def run(args) -> int:
         rec = open_recording(args.recording)
     for w in caught:
         print(f"ssa-sim: warning: {w.message}", file=sys.stderr)
+    if animate:
+        return _animate(rec, args, out)
     kw = {}
     if args.figure == "architecture":
         kw["frame"] = args.frame
@@ -95,6 +110,30 @@ def run(args) -> int:
         raise _input_error(exc) from None
     try:
         plots.save_figure(fig, out, dpi=args.dpi)
+    except BaseException:
+        out.unlink(missing_ok=True)
+        raise
+    return 0
+
+
+def _animate(rec, args, out: Path) -> int:
+    import numpy as np
+
+    from ssa import plots
+
+    if args.step is not None:
+        raise InputError("--step: does not apply to an animation (use --frames)")
+    n = min(rec.n_steps, 60 if args.frames is None else args.frames)
+    steps = np.unique(np.linspace(0, rec.n_steps - 1, n).round().astype(int)).tolist()
+    sensor = args.sensor if args.sensor is not None else int(rec.sensor_ids[0])
+    try:
+        plots.animate_map(rec, sensor, out, steps=steps, dpi=min(args.dpi, 100))
+    except InputError:
+        out.unlink(missing_ok=True)
+        raise
+    except ValueError as exc:
+        out.unlink(missing_ok=True)
+        raise _input_error(exc) from None
     except BaseException:
         out.unlink(missing_ok=True)
         raise

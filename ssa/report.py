@@ -111,7 +111,7 @@ def _summary(rec) -> str:
         ["ssa-sim version", md.get("version", "?")],
         ["command line", md.get("command_line", "?")],
     ]
-    out = _table(["", ""], rows)
+    out = _table(["run", ""], rows)
     text = getattr(rec, "scenario_text", "") or md.get("scenario", "")
     if text:
         out += f"<details><summary>scenario TOML</summary><pre>{html.escape(text)}</pre></details>"

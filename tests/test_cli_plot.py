@@ -70,6 +70,29 @@ def test_bad_output_paths_exit_2(recording, tmp_path, capsys, name):
     assert list(tmp_path.iterdir()) == []
 
 
+def test_map_animation_as_gif(recording, tmp_path):
+    from PIL import Image
+
+    out = tmp_path / "map.gif"
+    assert main(["plot", str(recording), "--figure", "map", "--sensor", "1", "--frames", "5", "-o", str(out)]) == 0
+    with Image.open(out) as im:
+        assert im.n_frames == 5
+
+
+@pytest.mark.parametrize("args,field", [
+    (["--figure", "cell", "--cell", "3", "-o", "a.gif"], "--output"),
+    (["--figure", "map", "--frames", "3", "-o", "a.png"], "--frames"),
+    (["--figure", "map", "--frames", "0", "-o", "a.gif"], "--frames"),
+    (["--figure", "map", "--step", "3", "-o", "a.gif"], "--step"),
+    (["--figure", "map", "--sensor", "42", "-o", "a.gif"], "--sensor"),
+])
+def test_bad_animation_requests_exit_2(recording, tmp_path, capsys, monkeypatch, args, field):
+    monkeypatch.chdir(tmp_path)
+    assert _rc(["plot", str(recording), *args]) == 2
+    assert field in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_missing_or_foreign_recording_exits_2(tmp_path, capsys):
     (tmp_path / "notes.mcap").write_text("hello")
     for src in (tmp_path / "none.mcap", tmp_path / "notes.mcap"):
