@@ -10,8 +10,8 @@ from pathlib import Path
 from ssa.errors import InputError
 
 FIGURES = ("architecture", "cell", "map", "errors", "metrics")
-_FLAGS = {"step": "--step", "cell": "--cell", "sensor": "--sensor", "sensor_id": "--sensor", "states": "--state", "frame": "--frame",
-          "output": "--output"}
+_FLAGS = {"step": "--step", "cell": "--cell", "sensor": "--sensor", "sensor_id": "--sensor", "states": "--state",
+          "frame": "--frame", "output": "--output"}
 
 
 def register(sub: argparse._SubParsersAction) -> None:

@@ -183,7 +183,7 @@ def _text(entity, xy, text, rgb=(0.1, 0.1, 0.1), size=14.0):
     _colour(t.color, rgb)
 
 
-def _line(entity, LinePrimitive, kind, xy, rgb, thickness=2.0, a=1.0):
+def _line(entity, kind, xy, rgb, thickness=2.0, a=1.0):
     ln = entity.lines.add()
     ln.type = kind
     ln.thickness = thickness
@@ -223,7 +223,7 @@ class _SceneWriter:
         from mcap.well_known import MessageEncoding
         from mcap_protobuf.schema import register_schema
 
-        self.SceneUpdate, self.FrameTransforms, self.LinePrimitive = _pb()
+        self.SceneUpdate, self.FrameTransforms, self.L = _pb()
         self.w = writer
         self.static = static
         self.max_step_rad = max_step_rad
@@ -262,17 +262,17 @@ class _SceneWriter:
         up = self.SceneUpdate()
         e = _entity(up, ns, FRAME_FIXED, "earth", locked=True)
         _sphere(e, (0.0, 0.0), 2.0 * R_EARTH, _RGB["green"], 0.9)
-        _line(e, self.LinePrimitive, self.LinePrimitive.LINE_STRIP, [[0.0, 0.0], [1.15 * R_EARTH, 0.0]],
+        _line(e, self.L.LINE_STRIP, [[0.0, 0.0], [1.15 * R_EARTH, 0.0]],
               (1.0, 1.0, 1.0), 2.0)  # the prime meridian shows the rotation
         e = _entity(up, ns, FRAME_INERTIAL, "geo", locked=False)
-        _line(e, self.LinePrimitive, self.LinePrimitive.LINE_LOOP, circle_points(R_GEO), _RGB["green"], 1.5)
+        _line(e, self.L.LINE_LOOP, circle_points(R_GEO), _RGB["green"], 1.5)
         if st.r_inner is not None:
             segs = grid_segments(st.r_inner, st.r_outer, st.theta_start, st.theta_end)
             e = _entity(up, ns, FRAME_FIXED, "grid", locked=True)
-            _line(e, self.LinePrimitive, self.LinePrimitive.LINE_LIST, segs.reshape(-1, 2), (0.55, 0.55, 0.55), 1.0, 0.8)
+            _line(e, self.L.LINE_LIST, segs.reshape(-1, 2), (0.55,) * 3, 1.0, 0.8)
         # two-body orbits through the first step's states
-        bodies = [(f"orbit:object:{o.id}", (o.x_km, o.y_km), (o.vx_km_s, o.vy_km_s), _CLASS_RGB.get(o.label, (0.5,) * 3))
-                  for o in truth.objects]
+        bodies = [(f"orbit:object:{o.id}", (o.x_km, o.y_km), (o.vx_km_s, o.vy_km_s),
+                   _CLASS_RGB.get(o.label, (0.5,) * 3)) for o in truth.objects]
         bodies += [(f"orbit:sensor:{s.id}", (s.x_km, s.y_km), (s.vx_km_s, s.vy_km_s), self._sensor_rgb(s.id))
                    for s in sensors.sensors if s.kind == "space"]
         if bodies:
@@ -280,7 +280,7 @@ class _SceneWriter:
             for (eid, _r, _v, rgb), curve in zip(bodies, curves):
                 if np.all(np.isfinite(curve)):
                     e = _entity(up, ns, FRAME_INERTIAL, eid, locked=False)
-                    _line(e, self.LinePrimitive, self.LinePrimitive.LINE_STRIP, curve, rgb, 1.0, 0.6)
+                    _line(e, self.L.LINE_STRIP, curve, rgb, 1.0, 0.6)
         self._write(TOPIC_STATIC, up, ns, 0)
 
     # -- per step --------------------------------------------------------------
@@ -313,7 +313,8 @@ class _SceneWriter:
                 c = e.cubes.add()
                 c.pose.position.x, c.pose.position.y = float(s.x_km), float(s.y_km)
                 q = quaternion_z(math.atan2(s.y_km, s.x_km))
-                c.pose.orientation.x, c.pose.orientation.y, c.pose.orientation.z, c.pose.orientation.w = (float(v) for v in q)
+                o = c.pose.orientation
+                o.x, o.y, o.z, o.w = (float(v) for v in q)
                 c.size.x = c.size.y = c.size.z = 1200.0
                 _colour(c.color, rgb)
             _text(e, pos[s.id], f"V{s.id}", rgb=(0.05, 0.05, 0.3))
@@ -323,7 +324,7 @@ class _SceneWriter:
             if a.size:
                 seg = np.array([[pos[int(i)], pos[int(j)]] for i, j in zip(a, b) if int(i) in pos and int(j) in pos])
                 if seg.size:
-                    _line(e, self.LinePrimitive, self.LinePrimitive.LINE_LIST, seg.reshape(-1, 2), _RGB["sky"], 1.5, 0.9)
+                    _line(e, self.L.LINE_LIST, seg.reshape(-1, 2), _RGB["sky"], 1.5, 0.9)
         self._write(TOPIC_SCENE, up, ns, step)
 
         st = self.static

@@ -274,7 +274,8 @@ def draw_architecture(bounds: CellBounds, *, earth_angle_rad: float,
         if object_tracks is not None:
             tr = np.asarray(object_tracks, dtype=float)
             if tr.ndim != 3 or tr.shape[0] != No or tr.shape[2] != 2 or (th is not None and tr.shape[1] != th.size):
-                raise ValueError(f"object_tracks: shape {tr.shape}; expected ({No}, T, 2) with T = len(track_earth_angle_rad)")
+                raise ValueError(f"object_tracks: shape {tr.shape}; expected ({No}, T, 2), "
+                                 "T = len(track_earth_angle_rad)")
             tr = to_frame(tr, th) / _KM
             for k, oid in enumerate(object_ids):
                 ax.plot(tr[k, :, 0], tr[k, :, 1], color=CLASS_COLOURS.get(int(object_labels[k]), "0.3"),
@@ -282,7 +283,8 @@ def draw_architecture(bounds: CellBounds, *, earth_angle_rad: float,
         if sensor_tracks is not None:
             tr = np.asarray(sensor_tracks, dtype=float)
             if tr.ndim != 3 or tr.shape[0] != S or tr.shape[2] != 2 or (th is not None and tr.shape[1] != th.size):
-                raise ValueError(f"sensor_tracks: shape {tr.shape}; expected ({S}, T, 2) with T = len(track_earth_angle_rad)")
+                raise ValueError(f"sensor_tracks: shape {tr.shape}; expected ({S}, T, 2), "
+                                 "T = len(track_earth_angle_rad)")
             tr = to_frame(tr, th) / _KM
             for i, sid in enumerate(sensor_ids):
                 if sensor_kinds[i] == "space":
