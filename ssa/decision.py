@@ -528,9 +528,14 @@ class SequentialPolicy:
 
     def decide(self, logp, likelihood, n_obs, J) -> tuple[np.ndarray, np.ndarray]:
         """(decided bool (M,), decision int64 (M,)) for the cells' current beliefs."""
+        _, decided, decision = self.evaluate(logp, likelihood, n_obs, J)
+        return decided, decision
+
+    def evaluate(self, logp, likelihood, n_obs, J) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``wants`` and ``decide`` in one pass: (observe (M,), decided (M,), decision (M,))."""
         logp, n_obs, J = _policy_inputs(logp, n_obs, J)
         observe, decision = self._observe(logp, likelihood, J)
-        return (~observe) & (n_obs > 0), decision
+        return observe, (~observe) & (n_obs > 0), decision
 
 
 class FixedSamplePolicy:
@@ -555,6 +560,11 @@ class FixedSamplePolicy:
     def decide(self, logp, likelihood, n_obs, J) -> tuple[np.ndarray, np.ndarray]:
         logp, n_obs, J = _policy_inputs(logp, n_obs, J)
         return n_obs >= self.samples, np.argmax(logp, axis=1).astype(np.int64)
+
+    def evaluate(self, logp, likelihood, n_obs, J) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``wants`` and ``decide`` in one pass: (observe (M,), decided (M,), decision (M,))."""
+        decided, decision = self.decide(logp, likelihood, n_obs, J)
+        return ~decided, decided, decision
 
 
 POLICIES = {SequentialPolicy.name: SequentialPolicy, FixedSamplePolicy.name: FixedSamplePolicy}

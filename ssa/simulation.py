@@ -137,6 +137,9 @@ class Simulation:
         self.n_obs = np.zeros((S, N), dtype=np.int64)
         self.decided = np.zeros((S, N), dtype=bool)
         self.decision = np.zeros((S, N), dtype=np.int8)
+        # the policy's observe verdict per cell, valid where reviewed at the end of the last step
+        self.observe_verdict = np.zeros((S, N), dtype=bool)
+        self.verdict_valid = np.zeros((S, N), dtype=bool)
         self.n_obs_total = np.zeros(S, dtype=np.int64)
         self.log_likelihood = np.log(world.sensors.likelihood)
         root = np.random.SeedSequence(world.seed)
@@ -174,29 +177,28 @@ class Simulation:
         """Uncertainty cost (5.17) per sensor (S,), cells counted (SEED-GUIDE note 3)."""
         return self.H.sum(axis=1) / self.H_max_total
 
-    def _policy_map(self, cells_per_sensor: list[np.ndarray], J: np.ndarray, verb: str) -> list:
-        """Call ``policy.wants`` or ``policy.decide`` on each sensor's cells, one call per likelihood group.
+    def _policy_map(self, cells_per_sensor: list[np.ndarray], J: np.ndarray) -> list:
+        """``policy.evaluate`` on each sensor's cells, one call per likelihood group.
 
-        Returns, per sensor, the verb's result for its cells (a bool array for ``wants``, a
-        (decided, decision) pair for ``decide``).
+        Returns, per sensor, (observe, decided, decision) arrays for its cells.
         """
         w = self.world
         N = self.N
         out: list = [None] * self.S
-        fn = getattr(w.policy, verb)
         for group in self._lik_groups:
             counts = np.array([len(cells_per_sensor[s]) for s in group])
             if not counts.sum():
                 for s in group:
-                    out[s] = (np.empty(0, bool) if verb == "wants" else (np.empty(0, bool), np.empty(0, np.int64)))
+                    out[s] = (np.empty(0, bool), np.empty(0, bool), np.empty(0, np.int64))
                 continue
             flat = np.concatenate([s * N + cells_per_sensor[s] for s in group])
             J_cells = np.repeat(J[group], counts)
-            res = fn(self.logp[flat], w.sensors.likelihood[group[0]], self.n_obs.reshape(-1)[flat], J_cells)
+            res = w.policy.evaluate(self.logp[flat], w.sensors.likelihood[group[0]], self.n_obs.reshape(-1)[flat],
+                                    J_cells)
             bounds = np.concatenate([[0], np.cumsum(counts)])
             for i, s in enumerate(group):
                 lo, hi = bounds[i], bounds[i + 1]
-                out[s] = res[lo:hi] if verb == "wants" else (res[0][lo:hi], res[1][lo:hi])
+                out[s] = tuple(r[lo:hi] for r in res)
         return out
 
     def step(self, want_record: bool = False, want_beliefs: bool = False) -> StepRecord | StepMetrics:
@@ -228,7 +230,14 @@ class Simulation:
         c_obs = _policy_c_obs(w.policy, J_before)
         logp3 = self.logp.reshape(S, N, K)
         fov_cells = [np.flatnonzero(fov[s]) for s in range(S)]
-        want = self._policy_map(fov_cells, J_before, "wants")
+        # a cell reviewed at the end of the last step (same belief, same J) keeps that verdict
+        fresh = ~self.verdict_valid if not predicted else np.ones((S, N), dtype=bool)
+        todo = [c[fresh[s, c]] for s, c in enumerate(fov_cells)]
+        evaluated = self._policy_map(todo, J_before)
+        for s in range(S):
+            if len(todo[s]):
+                self.observe_verdict[s, todo[s]] = evaluated[s][0]
+        want = [self.observe_verdict[s, fov_cells[s]] for s in range(S)]
         obs_cells, obs_values = [], []
         for s in range(S):
             cells = fov_cells[s][want[s]] if len(fov_cells[s]) else fov_cells[s]
@@ -275,11 +284,14 @@ class Simulation:
             changed[:] = True
         review = changed | fov
         review_cells = [np.flatnonzero(review[s]) for s in range(S)]
-        decided = self._policy_map(review_cells, J_after, "decide")
+        evaluated = self._policy_map(review_cells, J_after)
+        self.verdict_valid[:] = review
         for s in range(S):
             if len(review_cells[s]):
-                self.decided[s, review_cells[s]] = decided[s][0]
-                self.decision[s, review_cells[s]] = decided[s][1]
+                observe, dec, choice = evaluated[s]
+                self.observe_verdict[s, review_cells[s]] = observe
+                self.decided[s, review_cells[s]] = dec
+                self.decision[s, review_cells[s]] = choice
 
         # 10. metrics and per-object outcomes
         missed, false, miscls = _error_counts(self.decided, self.decision, truth)

@@ -448,3 +448,19 @@ def test_make_policy():
         pol.wants(np.log(np.full((2, 3), 1 / 3)), LIK3, np.array([0]), 0.5)
     with pytest.raises(ValueError, match="J"):
         pol.wants(np.log(np.full((2, 3), 1 / 3)), LIK3, np.array([0, 0]), -0.5)
+
+
+def test_policy_evaluate_equals_wants_and_decide():
+    from ssa.decision import FixedSamplePolicy, SequentialPolicy
+    from sensors.likelihood import SEED_TERNARY_LIKELIHOOD
+
+    rng = np.random.default_rng(5)
+    p = rng.dirichlet(np.ones(3), size=500)
+    logp = np.log(p)
+    n_obs = rng.integers(0, 4, size=500)
+    J = rng.uniform(0, 1, size=500)
+    for pol in (SequentialPolicy(gamma=0.05), FixedSamplePolicy(samples=2)):
+        observe, decided, decision = pol.evaluate(logp, SEED_TERNARY_LIKELIHOOD, n_obs, J)
+        assert np.array_equal(observe, pol.wants(logp, SEED_TERNARY_LIKELIHOOD, n_obs, J))
+        d2, c2 = pol.decide(logp, SEED_TERNARY_LIKELIHOOD, n_obs, J)
+        assert np.array_equal(decided, d2) and np.array_equal(decision, c2)
