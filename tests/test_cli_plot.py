@@ -104,7 +104,7 @@ def test_missing_or_foreign_recording_exits_2(tmp_path, capsys):
 
 def test_report_cli_writes_one_html_file(recording, tmp_path, capsys):
     out = tmp_path / "rep"
-    assert main(["report", str(recording), "-o", str(out)]) == 0
+    assert main(["report", str(recording), "-o", str(out), "--dpi", "20"]) == 0
     assert f"report: {out / 'index.html'}" in capsys.readouterr().out
     assert [p.name for p in out.iterdir()] == ["index.html"]
     assert "<!DOCTYPE html>" in (out / "index.html").read_text()

@@ -128,6 +128,6 @@ def test_report_of_a_killed_run_says_so(tmp_path):
         warnings.simplefilter("ignore")
         partial = open_recording(cut)
     assert partial.truncated and 0 < partial.n_steps < 25
-    text = report.render_html(partial, dpi=30)
+    text = report.render_html(partial, dpi=20)
     assert "(file truncated)" in text and f"{partial.n_steps} of 25 planned" in text
     assert _parse(text).sections == list(report.SECTIONS)
