@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from mcap.data_stream import ReadDataStream
+from mcap.exceptions import McapError
 from mcap.opcode import Opcode
 from mcap.records import Channel, ChunkIndex, Metadata, MetadataIndex, Schema, Statistics
 
@@ -36,6 +37,8 @@ MAX_CHUNK_BYTES = 1 << 30
 _CHUNK_CACHE_BYTES = 64 << 20
 _MSG_HEADER = struct.Struct("<BQHIQQ")  # opcode, length, channel_id, sequence, log_time, publish_time
 _REC_HEADER = struct.Struct("<BQ")
+#: what the mcap record parsers raise on a malformed record body
+_PARSE_ERRORS = (struct.error, UnicodeDecodeError, EOFError, ValueError, McapError)
 
 
 class McapFormatError(Exception):
@@ -219,7 +222,7 @@ class McapFile:
                 elif op == Opcode.STATISTICS:
                     self.statistics = Statistics.read(_body(body))
                 pos += 9 + length
-        except (struct.error, UnicodeDecodeError, EOFError, ValueError) as exc:
+        except _PARSE_ERRORS as exc:
             raise McapFormatError(f"summary record unreadable ({type(exc).__name__})") from None
         for mi in metadata_indexes:
             self._read_metadata_at(mi.offset, mi.length)
@@ -248,7 +251,7 @@ class McapFile:
     def _add_metadata(self, body: bytes) -> None:
         try:
             m = Metadata.read(_body(body))
-        except (struct.error, UnicodeDecodeError, EOFError, ValueError) as exc:
+        except _PARSE_ERRORS as exc:
             raise McapFormatError(f"metadata record unreadable ({type(exc).__name__})") from None
         self.metadata[m.name] = dict(m.metadata)
 
@@ -303,7 +306,7 @@ class McapFile:
             else:
                 c = Channel.read(_body(body))
                 self._channels[c.id] = c
-        except (struct.error, UnicodeDecodeError, EOFError, ValueError) as exc:
+        except _PARSE_ERRORS as exc:
             raise McapFormatError(f"schema/channel record unreadable ({type(exc).__name__})") from None
 
     def _chunk_header(self, pos: int, length: int) -> ChunkInfo:

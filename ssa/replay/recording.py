@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 from google.protobuf.message import DecodeError
+from mcap.exceptions import McapError
 
 from ssa.errors import InputError
 from ssa.records import ObjectInfo, ObjectOutcome, SensorInfo
@@ -46,8 +47,8 @@ class RecordingWarning(UserWarning):
     """The recording is readable only in part (truncated: a killed run), or was repaired."""
 
 
-_DAMAGE = (McapFormatError, DecodeError, struct.error, UnicodeDecodeError, EOFError, OverflowError, MemoryError,
-           IndexError, KeyError, ValueError)
+_DAMAGE = (McapFormatError, McapError, DecodeError, struct.error, UnicodeDecodeError, EOFError, OverflowError,
+           MemoryError, IndexError, KeyError, ValueError)
 
 
 def _guarded(what: str):
@@ -91,7 +92,7 @@ def open_recording(path: str | os.PathLike) -> Recording:
         mf = McapFile(p)
     except McapFormatError as exc:
         raise RecordingError(f"{p}: {exc}") from None
-    except (struct.error, UnicodeDecodeError, EOFError, OverflowError, MemoryError, ValueError, IndexError) as exc:
+    except _DAMAGE as exc:
         raise RecordingError(f"{p}: damaged MCAP file ({_describe(exc)})") from None
     except PermissionError:
         raise RecordingError(f"{p}: permission denied") from None
@@ -428,7 +429,7 @@ class Recording:
         cells = np.frombuffer(e.changed_cells, "<i4")
         probs = np.frombuffer(e.changed_probabilities, "<f8")
         K = self.n_states
-        if probs.size != cells.size * K or (cells.size and (cells.min() < 0 or cells.max() >= self.n_cells)):
+        if probs.size != cells.size * K or (cells.size and cells.view("<u4").max() >= self.n_cells):
             raise self._bad(f"/ssa/belief at step {msg.step}: sensor {e.id}: {cells.size} cells with "
                             f"{probs.size} probabilities (or cells outside 0..{self.n_cells - 1})")
         return cells, probs.reshape(-1, K)
@@ -538,41 +539,71 @@ class Recording:
         return dict(zip(cells, self._series(cells, self._valid_rows(sensor_id))))
 
     def _series(self, cells: list[int], rows: list[int]) -> list[CellSeries]:
+        """One pass over the belief events; the per-message work is only collecting bytes.
+
+        Every update of a wanted cell (from a keyframe or a delta) becomes a row of a value
+        table keyed by (sensor, cell, event); the value after each present step is the last
+        update at or before that step's event, found by one ``searchsorted``.
+        """
         self._need_steps()
-        S, T, K, C = len(rows), self.n_steps, self.n_states, len(cells)
-        out = np.empty((S, C, T, K))
-        cur = np.empty((S, C, K))
-        col = np.full(self.n_cells, -1, dtype=np.int64)
+        S, T, K, C, N = len(rows), self.n_steps, self.n_states, len(cells), self.n_cells
+        col = np.full(N, -1, dtype=np.int64)
         col[cells] = np.arange(C)
         want = np.array(cells, dtype=np.int64)
         ev = self._events(int(self._lt[-1]), int(self._lt[0]))
-        lt_pos = {lt: i for i, lt in enumerate(self._lt.tolist())}
-        for n, (lt, kind, i) in enumerate(ev):
+        E = len(ev)
+        kf_vals, kf_e = [], []  # keyframe values (S, C, K) and their event index
+        cell_parts, prob_parts, entry_e = [], [], []
+        for e, (_lt, kind, i) in enumerate(ev):
             if kind:
-                msg = self._fetch("/ssa/belief_keyframe", i)
-                if (msg.n_cells, msg.n_states) != (self.n_cells, K):
-                    raise self._bad(f"keyframe at step {msg.step} has the wrong shape")
-                self._check_ids(msg, "/ssa/belief_keyframe")
-                for m, r in enumerate(rows):
-                    p = np.frombuffer(msg.sensors[r].probabilities, "<f8")
-                    if p.size != self.n_cells * K:
-                        raise self._bad(f"keyframe at step {msg.step}: a map of the wrong size")
-                    cur[m] = p.reshape(-1, K)[want]
+                kf_vals.append(self._keyframe_maps(i, rows)[:, want])
+                kf_e.append(e)
             else:
                 msg = self._fetch("/ssa/belief", i)
                 self._check_ids(msg, "/ssa/belief")
-                for m, r in enumerate(rows):
-                    changed, probs = self._delta(msg, r)
-                    j = col[changed]
-                    hit = j >= 0
-                    if hit.any():
-                        cur[m, j[hit]] = probs[hit]
-            if lt in lt_pos and (n + 1 == len(ev) or ev[n + 1][0] != lt):
-                out[:, :, lt_pos[lt]] = cur
+                for r in rows:
+                    entry = msg.sensors[r]
+                    cell_parts.append(entry.changed_cells)
+                    prob_parts.append(entry.changed_probabilities)
+                entry_e.append(e)
+        n_cells_in = np.fromiter(map(len, cell_parts), dtype=np.int64, count=len(cell_parts)) // 4
+        n_probs_in = np.fromiter(map(len, prob_parts), dtype=np.int64, count=len(prob_parts)) // 8
+        if np.any(n_probs_in != n_cells_in * K) or any(len(b) % 4 for b in cell_parts):
+            raise self._bad("/ssa/belief: changed_probabilities do not match changed_cells")
+        d_cells = np.frombuffer(b"".join(cell_parts), "<i4")
+        if d_cells.size and d_cells.view("<u4").max() >= N:
+            raise self._bad(f"/ssa/belief: changed cells outside 0..{N - 1}")
+        d_probs = np.frombuffer(b"".join(prob_parts), "<f8").reshape(-1, K)
+        rep = np.repeat(np.arange(len(cell_parts)), n_cells_in)
+        c = col[d_cells]
+        keep = c >= 0
+        entries_m = np.tile(np.arange(S), len(entry_e))
+        entries_e = np.repeat(np.array(entry_e, dtype=np.int64), S)
+        upd_m, upd_c, upd_e = entries_m[rep[keep]], c[keep], entries_e[rep[keep]]
+        vals = [d_probs[keep]]
+        if kf_vals:
+            kv = np.stack(kf_vals)  # (F, S, C, K)
+            F = len(kf_vals)
+            upd_m = np.concatenate([upd_m, np.tile(np.repeat(np.arange(S), C), F)])
+            upd_c = np.concatenate([upd_c, np.tile(np.arange(C), S * F)])
+            upd_e = np.concatenate([upd_e, np.repeat(np.array(kf_e, dtype=np.int64), S * C)])
+            vals.append(kv.reshape(-1, K))
+        vals = np.concatenate(vals)
+        key = (upd_m * C + upd_c) * E + upd_e
+        order = np.argsort(key, kind="stable")
+        key, vals = key[order], vals[order]
+        # the event at which each present step's state is complete: its last event
+        ev_lt = np.array([x[0] for x in ev], dtype=np.int64)
+        step_e = np.searchsorted(ev_lt, self._lt, side="right") - 1
+        q = (np.arange(S * C)[:, None] * E + step_e[None, :]).reshape(-1)
+        hit = np.searchsorted(key, q, side="right") - 1
+        if np.any(hit < 0) or np.any(key[np.maximum(hit, 0)] // E != q // E):
+            raise self._bad("a cell has no value at the first step (no keyframe?)")
+        out = vals[hit].reshape(S, C, T, K)
         H = _entropy(out)
-        return [CellSeries(cell=c, steps=self.steps.copy(), t_s=self.t_s.copy(), sensor_ids=self.sensor_ids[rows],
+        return [CellSeries(cell=cc, steps=self.steps.copy(), t_s=self.t_s.copy(), sensor_ids=self.sensor_ids[rows],
                            probabilities=np.ascontiguousarray(out[:, k]), entropy=np.ascontiguousarray(H[:, k]))
-                for k, c in enumerate(cells)]
+                for k, cc in enumerate(cells)]
 
     @_guarded("reading a cell's activity")
     def cell_activity(self, cell: int, sensor_id=None) -> CellActivity:
@@ -591,33 +622,62 @@ class Recording:
         return dict(zip(cells, self._activity(cells, self._valid_rows(sensor_id))))
 
     def _activity(self, cells: list[int], rows: list[int]) -> list[CellActivity]:
+        """One pass over ``/ssa/sensors`` and ``/ssa/decisions``, collecting bytes; then vectorised."""
         T, S, C, N = self.n_steps, len(rows), len(cells), self.n_cells
+        col = np.full(N, -1, dtype=np.int64)
+        col[cells] = np.arange(C)
+        parts = {"fov": [], "obs": [], "val": [], "dec": [], "dv": []}
+        steps = {"/ssa/sensors": [], "/ssa/decisions": []}
+        topic_rows = {t: self._rows[t] for t in steps}
+        for topic, i, msg in self._scan(topic_rows):
+            self._check_ids(msg, topic)
+            steps[topic].append(i)
+            for r in rows:
+                e = msg.sensors[r]
+                if topic == "/ssa/sensors":
+                    parts["fov"].append(e.field_of_regard)
+                    parts["obs"].append(e.observed)
+                    parts["val"].append(e.values)
+                else:
+                    parts["dec"].append(e.cells)
+                    parts["dv"].append(e.decisions)
+
+        def spread(cell_key: str, topic: str, value_key: str | None):
+            """(sensor row, cell column, step, value) of every entry naming a wanted cell."""
+            blobs = parts[cell_key]
+            n = np.fromiter(map(len, blobs), dtype=np.int64, count=len(blobs))
+            if np.any(n % 4):
+                raise self._bad(f"{topic}: a cell array of odd length")
+            a = np.frombuffer(b"".join(blobs), "<i4")
+            if a.size and a.view("<u4").max() >= N:
+                raise self._bad(f"{topic}: cells outside 0..{N - 1}")
+            v = None
+            if value_key is not None:
+                vb = parts[value_key]
+                if np.any(np.fromiter(map(len, vb), dtype=np.int64, count=len(vb)) != n // 4):
+                    raise self._bad(f"{topic}: states do not match cells")
+                v = np.frombuffer(b"".join(vb), "u1")
+                if v.size and v.max() >= self.n_states:
+                    raise self._bad(f"{topic}: states >= K")
+            rep = np.repeat(np.arange(len(blobs)), n // 4)
+            c = col[a]
+            keep = c >= 0
+            m = np.tile(np.arange(S), len(steps[topic]))[rep[keep]]
+            k = np.repeat(np.array(steps[topic], dtype=np.int64), S)[rep[keep]]
+            return m, c[keep], k, (None if v is None else v[keep])
+
         in_view = np.zeros((S, C, T), dtype=bool)
         looks = np.full((S, C, T), -1, dtype=np.int8)
         decision = np.full((S, C, T), -1, dtype=np.int8)
-        want = np.array(cells, dtype=np.int64)
-        dense = np.full(N, -1, dtype=np.int8)
-        topic_rows = {t: self._rows[t] for t in ("/ssa/sensors", "/ssa/decisions")}
-        for topic, i, msg in self._scan(topic_rows):
-            self._check_ids(msg, topic)
-            for m, r in enumerate(rows):
-                e = msg.sensors[r]
-                if topic == "/ssa/sensors":
-                    dense[:] = 0
-                    dense[self._cells(e, "field_of_regard", topic)] = 1
-                    in_view[m, :, i] = dense[want] == 1
-                    obs = self._cells(e, "observed", topic)
-                    dense[:] = -1
-                    dense[obs] = self._states(e.values, obs.size, "/ssa/sensors values")
-                    looks[m, :, i] = dense[want]
-                else:
-                    dc = self._cells(e, "cells", topic)
-                    dense[:] = -1
-                    dense[dc] = self._states(e.decisions, dc.size, "/ssa/decisions")
-                    decision[m, :, i] = dense[want]
-        return [CellActivity(cell=c, steps=self.steps.copy(), t_s=self.t_s.copy(), sensor_ids=self.sensor_ids[rows],
-                             in_view=in_view[:, k].copy(), looks=looks[:, k].copy(), decision=decision[:, k].copy())
-                for k, c in enumerate(cells)]
+        m, c, k, _ = spread("fov", "/ssa/sensors", None)
+        in_view[m, c, k] = True
+        m, c, k, v = spread("obs", "/ssa/sensors", "val")
+        looks[m, c, k] = v
+        m, c, k, v = spread("dec", "/ssa/decisions", "dv")
+        decision[m, c, k] = v
+        return [CellActivity(cell=cc, steps=self.steps.copy(), t_s=self.t_s.copy(), sensor_ids=self.sensor_ids[rows],
+                             in_view=in_view[:, j].copy(), looks=looks[:, j].copy(), decision=decision[:, j].copy())
+                for j, cc in enumerate(cells)]
 
     # -- per-step topics ---------------------------------------------------------------
 
@@ -696,16 +756,18 @@ class Recording:
                       v=st[..., 2:], kinds=tuple(s.kind for s in self.sensors))
 
     def _cells(self, msg, field: str, topic: str) -> np.ndarray:
+        """A packed int32 cell array, checked to lie in 0..N-1 (read-only view of the message bytes)."""
         a = np.frombuffer(getattr(msg, field), "<i4")
-        if a.size and (a.min() < 0 or a.max() >= self.n_cells):
+        if a.size and a.view("<u4").max() >= self.n_cells:  # negative cells wrap to huge unsigned values
             raise self._bad(f"{topic}: {field} holds cells outside 0..{self.n_cells - 1}")
-        return a.astype(np.int64)
+        return a
 
     def _states(self, data: bytes, n: int, what: str) -> np.ndarray:
+        """A packed uint8 state array of length ``n``, checked to lie in 0..K-1."""
         v = np.frombuffer(data, "u1")
         if v.size != n or (v.size and v.max() >= self.n_states):
             raise self._bad(f"{what}: {v.size} states for {n} cells (or states >= K)")
-        return v.astype(np.int64)
+        return v
 
     @_guarded("reading a step")
     def step_view(self, step: int) -> StepView:
@@ -718,11 +780,13 @@ class Recording:
             self._check_ids(msgs[topic], topic)
         fov, obs, decisions, changed = {}, {}, {}, {}
         for s, d, b in zip(sen.sensors, dec.sensors, bel.sensors):
-            fov[s.id] = self._cells(s, "field_of_regard", "/ssa/sensors")
+            fov[s.id] = self._cells(s, "field_of_regard", "/ssa/sensors").astype(np.int64)
             cells = self._cells(s, "observed", "/ssa/sensors")
-            obs[s.id] = (cells, self._states(s.values, cells.size, "/ssa/sensors values"))
+            obs[s.id] = (cells.astype(np.int64),
+                         self._states(s.values, cells.size, "/ssa/sensors values").astype(np.int64))
             dcells = self._cells(d, "cells", "/ssa/decisions")
-            decisions[d.id] = (dcells, self._states(d.decisions, dcells.size, "/ssa/decisions"))
+            decisions[d.id] = (dcells.astype(np.int64),
+                               self._states(d.decisions, dcells.size, "/ssa/decisions").astype(np.int64))
             ccells, cprobs = self._delta(bel, self._sid_list.index(b.id))
             changed[b.id] = (ccells.astype(np.int64), cprobs.copy())
         a = np.frombuffer(lnk.a, "<i4").astype(np.int64)
