@@ -70,9 +70,10 @@ class ChannelInfo:
 
 @dataclass
 class _Entries:
-    log_time: list = field(default_factory=list)
+    """Message index entries of one channel: (M, 2) uint64 [log_time, offset] blocks and their chunk."""
+
+    blocks: list = field(default_factory=list)
     chunk: list = field(default_factory=list)
-    offset: list = field(default_factory=list)
 
 
 def _body(data: bytes) -> ReadDataStream:
@@ -292,9 +293,8 @@ class McapFile:
             # the index records of the last chunk may be cut: list its messages from the chunk itself
             i = len(self.chunks) - 1
             for e in self._pending.values():
-                keep = [j for j, ch in enumerate(e.chunk) if not (len(ch) and ch[0] == i)]
-                e.log_time[:] = [e.log_time[j] for j in keep]
-                e.offset[:] = [e.offset[j] for j in keep]
+                keep = [j for j, ch in enumerate(e.chunk) if ch != i]
+                e.blocks[:] = [e.blocks[j] for j in keep]
                 e.chunk[:] = [e.chunk[j] for j in keep]
             self.chunks[-1].indexed = False
 
@@ -331,16 +331,10 @@ class McapFile:
     # -- index tables ------------------------------------------------------------------
 
     def _add_index(self, chunk: int, parsed: list[tuple[int, np.ndarray]]) -> None:
-        usize = self.chunks[chunk].uncompressed_size
         for channel_id, entries in parsed:
-            if len(entries) and int(entries[:, 1].max()) + _MSG_HEADER.size > usize:
-                raise McapFormatError(f"message index of chunk at {self.chunks[chunk].offset} points outside it")
-            if len(entries) and int(entries[:, 0].max()) >= 1 << 63:
-                raise McapFormatError(f"message index of chunk at {self.chunks[chunk].offset}: bad log time")
             e = self._pending.setdefault(channel_id, _Entries())
-            e.log_time.append(entries[:, 0].astype(np.int64))
-            e.offset.append(entries[:, 1].astype(np.int64))
-            e.chunk.append(np.full(len(entries), chunk, dtype=np.int64))
+            e.blocks.append(entries)
+            e.chunk.append(chunk)
 
     def _index_unindexed_chunks(self) -> None:
         """Chunks without message index records: decompress and list their messages."""
@@ -392,25 +386,29 @@ class McapFile:
                                              schema_encoding=schema.encoding if schema else "")
 
     def _build_tables(self) -> None:
+        """Per channel: (log_time, chunk, offset) int64 arrays sorted by log time, checked against the chunks."""
         self.tables: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        usize = np.array([c.uncompressed_size for c in self.chunks], dtype=np.int64)
         for cid, e in self._pending.items():
             if cid not in self.channels:
                 continue
-            lt = np.concatenate(e.log_time)
-            ch = np.concatenate(e.chunk)
-            off = np.concatenate(e.offset)
+            entries = np.concatenate(e.blocks) if e.blocks else np.empty((0, 2), np.uint64)
+            ch = np.repeat(np.array(e.chunk, dtype=np.int64), [len(b) for b in e.blocks])
+            if len(entries) and (int(entries[:, 0].max()) >= 1 << 63 or int(entries[:, 1].max()) >= 1 << 62):
+                raise McapFormatError(f"message index of channel {cid}: bad log time or offset")
+            lt = entries[:, 0].astype(np.int64)
+            off = entries[:, 1].astype(np.int64)
+            if np.any(off + _MSG_HEADER.size > usize[ch]):
+                bad = int(ch[np.argmax(off + _MSG_HEADER.size > usize[ch])])
+                raise McapFormatError(f"message index of chunk at {self.chunks[bad].offset} points outside it")
             order = np.lexsort((off, ch, lt))
             self.tables[cid] = (lt[order], ch[order], off[order])
         self._pending = {}
 
     # -- data --------------------------------------------------------------------------
 
-    def chunk_data(self, i: int) -> bytes:
-        """Decompressed records of chunk ``i`` (CRC checked), cached."""
-        data = self._cache.get(i)
-        if data is not None:
-            self._cache.move_to_end(i)
-            return data
+    def _payload(self, i: int) -> tuple[bytes, ChunkInfo]:
+        """Chunk ``i``'s compressed bytes and header, checked against its index entry (file I/O)."""
         c = self.chunks[i]
         pos = c.offset
         op, length = _REC_HEADER.unpack(self._read(pos, 9))
@@ -421,16 +419,74 @@ class McapFile:
                 (c.start_time, c.end_time, c.uncompressed_size, c.compression):
             raise McapFormatError(f"chunk at {pos} does not match its index entry")
         clen = len(info.compression.encode("utf-8"))
-        payload = self._read(pos + 9 + 32 + clen + 8, length - 32 - clen - 8)
-        data = _decompress(payload, info.compression, info.uncompressed_size, pos)
+        return self._read(pos + 9 + 32 + clen + 8, length - 32 - clen - 8), info
+
+    @staticmethod
+    def _unpack(payload: bytes, info: ChunkInfo) -> bytes:
+        """Decompress and CRC-check a chunk payload (no file access: safe in a worker thread)."""
+        data = _decompress(payload, info.compression, info.uncompressed_size, info.offset)
         if info.crc and zlib.crc32(data) != info.crc:
-            raise McapFormatError(f"chunk at offset {pos}: CRC mismatch (corrupt data)")
+            raise McapFormatError(f"chunk at offset {info.offset}: CRC mismatch (corrupt data)")
+        return data
+
+    def _put(self, i: int, data: bytes) -> None:
         self._cache[i] = data
         self._cache_bytes += len(data)
         while self._cache_bytes > _CHUNK_CACHE_BYTES and len(self._cache) > 1:
             _, old = self._cache.popitem(last=False)
             self._cache_bytes -= len(old)
+
+    def chunk_data(self, i: int) -> bytes:
+        """Decompressed records of chunk ``i`` (CRC checked), cached."""
+        data = self._cache.get(i)
+        if data is not None:
+            self._cache.move_to_end(i)
+            return data
+        data = self._unpack(*self._payload(i))
+        self._put(i, data)
         return data
+
+    def ahead(self, order, window: int = 4):
+        """Yield the chunk indices of ``order``, each cached by then; later ones decompress meanwhile.
+
+        The file is read in the calling thread; decompression and CRC run in one worker
+        thread (zstd and zlib release the GIL), overlapping with the caller's decoding.
+        """
+        order = list(order)
+        if len(order) < 3:
+            for i in order:
+                self.chunk_data(i)
+                yield i
+            return
+        from collections import deque
+        from concurrent.futures import ThreadPoolExecutor
+
+        with ThreadPoolExecutor(max_workers=1) as pool:
+            pending: deque = deque()
+            it = iter(order)
+
+            def submit() -> None:
+                i = next(it, None)
+                if i is None:
+                    return
+                if i in self._cache:
+                    pending.append((i, None))
+                else:
+                    pending.append((i, pool.submit(self._unpack, *self._payload(i))))
+
+            try:
+                for _ in range(window):
+                    submit()
+                while pending:
+                    i, fut = pending.popleft()
+                    if fut is not None:
+                        self._put(i, fut.result())
+                    submit()
+                    yield i
+            finally:
+                for _, fut in pending:
+                    if fut is not None:
+                        fut.cancel()
 
     def message(self, chunk: int, offset: int, channel_id: int, log_time: int) -> tuple[int, bytes]:
         """(sequence, payload) of the message record at ``offset`` in chunk ``chunk``, checked."""

@@ -188,26 +188,30 @@ class Recording:
         return self._decode(topic, data)
 
     def _iter(self, topic: str, rows):
-        """Decoded messages of ``topic`` at table rows ``rows``, in that order."""
-        for r in rows:
-            yield self._fetch(topic, int(r))
+        """(i, message) for the i-th of ``rows`` of ``topic``, in file order, chunks read ahead."""
+        for _topic, i, msg in self._scan({topic: rows}):
+            yield i, msg
 
     def _scan(self, topic_rows: dict[str, np.ndarray]):
-        """(topic, i, message) for the i-th row of each topic, in file order (each chunk read once)."""
+        """(topic, i, message) for the i-th row of each topic, in file order (each chunk read once, ahead)."""
         items = []
-        for topic, rows in topic_rows.items():
+        for t, (topic, rows) in enumerate(topic_rows.items()):
             lt, ch, off = self._tables[topic]
             rows = np.asarray(rows, dtype=np.int64)
-            items.append(np.stack([ch[rows], off[rows], np.full(len(rows), len(items)), np.arange(len(rows))], 1)
-                         if len(rows) else np.empty((0, 4), np.int64))
+            items.append(np.stack([ch[rows], off[rows], np.full(len(rows), t), np.arange(len(rows)), lt[rows]], 1)
+                         if len(rows) else np.empty((0, 5), np.int64))
         topics = list(topic_rows)
-        allit = np.concatenate(items) if items else np.empty((0, 4), np.int64)
-        order = np.lexsort((allit[:, 1], allit[:, 0]))
-        for ch, off, t, i in allit[order].tolist():
-            topic = topics[t]
-            lt = self._tables[topic][0][topic_rows[topic][i]]
-            _seq, data = self._f.message(ch, off, self._channel[topic], int(lt))
-            yield topic, i, self._decode(topic, data)
+        allit = np.concatenate(items) if items else np.empty((0, 5), np.int64)
+        allit = allit[np.lexsort((allit[:, 1], allit[:, 0]))]
+        bounds = np.flatnonzero(np.diff(allit[:, 0])) + 1
+        groups = np.split(allit, bounds) if len(allit) else []
+        chunks = [int(g[0, 0]) for g in groups]
+        message = self._f.message
+        for g, _chunk in zip(groups, self._f.ahead(chunks)):
+            for ch, off, t, i, lt in g.tolist():
+                topic = topics[t]
+                _seq, data = message(ch, off, self._channel[topic], lt)
+                yield topic, i, self._decode(topic, data)
 
     def _bad(self, what: str) -> RecordingError:
         return RecordingError(f"{self.path}: damaged recording: {what}")
@@ -268,7 +272,7 @@ class Recording:
                 raise RecordingError(f"{self.path}: two {topic} messages share a log time; ssa-sim recordings "
                                      "have one per step")
             lts.append(lt)
-        common = functools.reduce(np.intersect1d, lts)
+        common = functools.reduce(_intersect_sorted, lts)
         self._lt = common
         self._rows = {topic: np.searchsorted(self._tables[topic][0], common) for topic in PER_STEP_TOPICS}
         rel = common - self.epoch_ns
@@ -411,7 +415,10 @@ class Recording:
         return j
 
     def _keyframe_maps(self, j: int, rows: list[int]) -> np.ndarray:
-        msg = self._fetch("/ssa/belief_keyframe", j)
+        return self._keyframe_values(self._fetch("/ssa/belief_keyframe", j), rows)
+
+    def _keyframe_values(self, msg, rows: list[int]) -> np.ndarray:
+        """The maps (S', N, K) of a decoded keyframe message, checked."""
         N, K = self.n_cells, self.n_states
         if (msg.n_cells, msg.n_states) != (N, K):
             raise self._bad(f"keyframe at step {msg.step} is ({msg.n_cells}, {msg.n_states}); expected ({N}, {K})")
@@ -554,18 +561,20 @@ class Recording:
         E = len(ev)
         kf_vals, kf_e = [], []  # keyframe values (S, C, K) and their event index
         cell_parts, prob_parts, entry_e = [], [], []
-        for e, (_lt, kind, i) in enumerate(ev):
-            if kind:
-                kf_vals.append(self._keyframe_maps(i, rows)[:, want])
-                kf_e.append(e)
+        event_of = {(kind, i): e for e, (_lt, kind, i) in enumerate(ev)}
+        delta_rows = np.array([i for _lt, kind, i in ev if not kind], dtype=np.int64)
+        kf_rows = np.array([i for _lt, kind, i in ev if kind], dtype=np.int64)
+        for topic, j, msg in self._scan({"/ssa/belief": delta_rows, "/ssa/belief_keyframe": kf_rows}):
+            self._check_ids(msg, topic)
+            if topic == "/ssa/belief_keyframe":
+                kf_vals.append(self._keyframe_values(msg, rows)[:, want])
+                kf_e.append(event_of[1, int(kf_rows[j])])
             else:
-                msg = self._fetch("/ssa/belief", i)
-                self._check_ids(msg, "/ssa/belief")
                 for r in rows:
                     entry = msg.sensors[r]
                     cell_parts.append(entry.changed_cells)
                     prob_parts.append(entry.changed_probabilities)
-                entry_e.append(e)
+                entry_e.append(event_of[0, int(delta_rows[j])])
         n_cells_in = np.fromiter(map(len, cell_parts), dtype=np.int64, count=len(cell_parts)) // 4
         n_probs_in = np.fromiter(map(len, prob_parts), dtype=np.int64, count=len(prob_parts)) // 8
         if np.any(n_probs_in != n_cells_in * K) or any(len(b) % 4 for b in cell_parts):
@@ -689,7 +698,7 @@ class Recording:
             buf = np.zeros((T, S, len(METRIC_NAMES)))
             shared = np.zeros(T, dtype=np.int64)
             t_s = np.zeros(T)
-            for i, msg in enumerate(self._iter("/ssa/metrics", self._rows["/ssa/metrics"])):
+            for i, msg in self._iter("/ssa/metrics", self._rows["/ssa/metrics"]):
                 self._check_ids(msg, "/ssa/metrics")
                 buf[i] = [(s.J, s.c_obs, s.n_obs_step, s.n_obs_total, s.n_fused_step, s.n_decided, s.missed,
                            s.false_detections, s.misclassified) for s in msg.sensors]
@@ -714,7 +723,7 @@ class Recording:
             cells = np.zeros((No, T), dtype=np.int64)
             earth = np.zeros(T)
             shared = np.zeros(T, dtype=np.int64)
-            for i, msg in enumerate(self._iter("/ssa/truth", self._rows["/ssa/truth"])):
+            for i, msg in self._iter("/ssa/truth", self._rows["/ssa/truth"]):
                 rows = [(o.id, o.x_km, o.y_km, o.vx_km_s, o.vy_km_s, o.cell) for o in msg.objects]
                 if [r[0] for r in rows] != self._oid_list:
                     raise self._bad(f"/ssa/truth at step {msg.step} lists objects {[r[0] for r in rows][:10]}; "
@@ -747,7 +756,7 @@ class Recording:
         if "sensors" not in self._cache:
             T, S = self.n_steps, len(self.sensors)
             st = np.zeros((S, T, 4))
-            for i, msg in enumerate(self._iter("/ssa/sensors", self._rows["/ssa/sensors"])):
+            for i, msg in self._iter("/ssa/sensors", self._rows["/ssa/sensors"]):
                 self._check_ids(msg, "/ssa/sensors")
                 st[:, i] = [(s.x_km, s.y_km, s.vx_km_s, s.vy_km_s) for s in msg.sensors]
             self._cache["sensors"] = st
@@ -934,6 +943,14 @@ class Recording:
             n_rings=self.n_rings, n_sectors=self.n_sectors,
             outcomes_source="summary" if has_summary else "recomputed", sensors=sensors, objects=objects,
             notes=notes)
+
+
+def _intersect_sorted(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Values in both sorted, duplicate-free arrays (np.intersect1d without its sorts)."""
+    if not len(a) or not len(b):
+        return a[:0]
+    j = np.minimum(np.searchsorted(b, a), len(b) - 1)
+    return a[b[j] == a]
 
 
 def _entropy(p: np.ndarray) -> np.ndarray:
