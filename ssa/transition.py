@@ -70,6 +70,7 @@ TRANSITIONS = ("identity", "keplerian-advection")
 DEFAULT_E_MAX = 0.05
 #: default probability per step that a cell's state follows the motion model
 DEFAULT_PERSISTENCE = 0.99
+_CONTRACT = {"contract"}  # fused multiply-add only (as ssa._belief_kernels)
 #: largest radial exchange fraction per ring edge and step (beyond it the
 #: nearest-neighbour model no longer describes the motion)
 MAX_RADIAL_EXCHANGE = 0.25
@@ -168,6 +169,40 @@ _CACHE: OrderedDict = OrderedDict()
 _CACHE_SIZE = 16
 
 
+class _Factors:
+    """T = R A in factored form: A's sector offsets/weights per ring, R's exchange fractions."""
+
+    def __init__(self, kernels, q):
+        n_r = len(kernels)
+        width = max(len(m) for m, _ in kernels)
+        self.offsets = np.zeros((n_r, width), dtype=np.int64)
+        self.weights = np.zeros((n_r, width))
+        self.lengths = np.array([len(m) for m, _ in kernels], dtype=np.int64)
+        for i, (m, w) in enumerate(kernels):
+            self.offsets[i, :len(m)] = m
+            self.weights[i, :len(m)] = w
+        self.q_down = np.concatenate([[0.0], q])  # exchange with ring i - 1
+        self.q_up = np.concatenate([q, [0.0]])  # exchange with ring i + 1
+
+
+def _advection(grid: PolarGrid, step_s: float, e_max: float):
+    """(T CSR, factors), cached by (ring edges, n_sectors, step_s, e_max)."""
+    key = (grid.ring_edges.tobytes(), grid.n_sectors, step_s, e_max)
+    hit = _CACHE.get(key)
+    if hit is not None:
+        _CACHE.move_to_end(key)
+        return hit
+    q = radial_exchange(grid, step_s, e_max)
+    d_lo, d_hi = drift_range(grid, step_s, e_max)
+    kernels = [angular_kernel(lo / grid.sector_width, hi / grid.sector_width) for lo, hi in zip(d_lo, d_hi)]
+    factors = _Factors(kernels, q)
+    T = _build_matrix(grid, factors)
+    _CACHE[key] = (T, factors)
+    if len(_CACHE) > _CACHE_SIZE:
+        _CACHE.popitem(last=False)
+    return T, factors
+
+
 def advection_matrix(grid: PolarGrid, step_s: float, e_max: float = DEFAULT_E_MAX) -> sp.csr_matrix:
     """The per-step transition matrix T (N, N) CSR, doubly stochastic, read-only; cached.
 
@@ -179,33 +214,20 @@ def advection_matrix(grid: PolarGrid, step_s: float, e_max: float = DEFAULT_E_MA
     """
     step_s = _check_real("step_s", step_s, 0.0, math.inf, lo_open=True, hi_open=True, what=" [s]")
     e_max = _check_real("e_max", e_max, 0.0, 1.0, hi_open=True)
-    key = (grid.ring_edges.tobytes(), grid.n_sectors, step_s, e_max)
-    hit = _CACHE.get(key)
-    if hit is not None:
-        _CACHE.move_to_end(key)
-        return hit
-    T = _build_matrix(grid, step_s, e_max)
-    _CACHE[key] = T
-    if len(_CACHE) > _CACHE_SIZE:
-        _CACHE.popitem(last=False)
-    return T
+    return _advection(grid, step_s, e_max)[0]
 
 
-def _build_matrix(grid: PolarGrid, step_s: float, e_max: float) -> sp.csr_matrix:
+def _build_matrix(grid: PolarGrid, f: _Factors) -> sp.csr_matrix:
     n_r, n_s = grid.n_rings, grid.n_sectors
-    q = radial_exchange(grid, step_s, e_max)
-    d_lo, d_hi = drift_range(grid, step_s, e_max)
-    width = grid.sector_width
     sector = np.arange(n_s)
-    # radial weights per ring: (target ring offset, weight) for -1, 0, +1
-    q_down = np.concatenate([[0.0], q])  # exchange with ring i - 1
-    q_up = np.concatenate([q, [0.0]])  # exchange with ring i + 1
     rows, cols, vals = [], [], []
     for ring in range(n_r):  # one small kernel per ring (n_rings x kernel size work)
-        m, w = angular_kernel(d_lo[ring] / width, d_hi[ring] / width)
+        m = f.offsets[ring, :f.lengths[ring]]
+        w = f.weights[ring, :f.lengths[ring]]
         src = ring * n_s + sector  # (n_s,)
         tgt_sector = (sector[:, None] + m[None, :]) % n_s  # (n_s, M)
-        for dr, wr in ((-1, q_down[ring]), (0, 1.0 - q_down[ring] - q_up[ring]), (1, q_up[ring])):
+        qd, qu = f.q_down[ring], f.q_up[ring]
+        for dr, wr in ((-1, qd), (0, 1.0 - qd - qu), (1, qu)):
             if wr <= 0.0:
                 continue
             rows.append(((ring + dr) * n_s + tgt_sector).ravel())
@@ -221,54 +243,80 @@ def _build_matrix(grid: PolarGrid, step_s: float, e_max: float) -> sp.csr_matrix
 
 
 # -- the kernel --------------------------------------------------------------------------------
+#
+# T = R A factors into a per-ring circulant A (a few sector offsets) and a tridiagonal
+# radial exchange R, so the kernel works on whole rings (contiguous runs of n_sectors * K
+# floats: the shifts are contiguous loops that vectorise) with a rolling buffer of three
+# angularly moved rings, instead of gathering through the CSR indices (measured about 2x
+# slower). ``predict_reference`` applies the CSR matrix itself; the two agree to 1e-15.
 
 
-@numba.njit(cache=True, error_model="numpy")
-def _advect(P, out, n, n_maps, indptr, indices, data, keep, renew):
-    """out[s n + c, :] = normalised(keep * sum_z data[z] P[s n + indices[z], :] + renew[c or 0, :]).
+@numba.njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+def _shift_add(xv, pv, w, sh, L, first):
+    """xv[(x + sh) mod L] (+)= w pv[x] for x in [0, L): two contiguous loops."""
+    if first:
+        for x in range(L - sh):
+            xv[sh + x] = w * pv[x]
+        for x in range(sh):
+            xv[x] = w * pv[L - sh + x]
+    else:
+        for x in range(L - sh):
+            xv[sh + x] += w * pv[x]
+        for x in range(sh):
+            xv[x] += w * pv[L - sh + x]
 
-    P, out (n_maps n, K); CSR (indptr, indices, data) of T (n, n); renew (n or 1, K).
+
+@numba.njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+def _angular_ring(pv, xv, offs, ws, n, L, K):
+    for i in range(n):
+        _shift_add(xv, pv, ws[i], (offs[i] * K) % L, L, i == 0)
+
+
+@numba.njit(cache=True, error_model="numpy", fastmath=_CONTRACT)
+def _advect(P, out, n_maps, n_rings, K, offs, ws, lens, q_down, q_up, keep, renew, renew_stride, buf):
+    """out = normalised(keep * R A P + renew), ring by ring; P, out (n_maps N K,) flat maps.
+
+    offs, ws (n_rings, M): sector offsets and weights of A per ring (lens used);
+    q_down, q_up (n_rings,): exchange with the ring below / above; ring r's renewal
+    terms are renew[r * renew_stride:][:n_sectors K] (stride 0: the same for every
+    ring); buf (3, n_sectors K) scratch: a rolling window of angularly moved rings.
     """
-    k = P.shape[1]
-    per_cell = renew.shape[0] > 1
+    L = buf.shape[1]
+    ns = L // K
     for s in range(n_maps):
-        base = s * n
-        for c in range(n):
-            o = base + c
-            r = c if per_cell else 0
-            if k == 3:
-                a0 = 0.0
-                a1 = 0.0
-                a2 = 0.0
-                for z in range(indptr[c], indptr[c + 1]):
-                    w = data[z]
-                    j = base + indices[z]
-                    a0 += w * P[j, 0]
-                    a1 += w * P[j, 1]
-                    a2 += w * P[j, 2]
-                a0 = keep * a0 + renew[r, 0]
-                a1 = keep * a1 + renew[r, 1]
-                a2 = keep * a2 + renew[r, 2]
-                inv = 1.0 / (a0 + a1 + a2)
-                out[o, 0] = a0 * inv
-                out[o, 1] = a1 * inv
-                out[o, 2] = a2 * inv
+        mb = s * n_rings * L
+        _angular_ring(P[mb:mb + L], buf[0], offs[0], ws[0], lens[0], L, K)
+        for ring in range(n_rings):
+            if ring + 1 < n_rings:
+                b = mb + (ring + 1) * L
+                _angular_ring(P[b:b + L], buf[(ring + 1) % 3], offs[ring + 1], ws[ring + 1], lens[ring + 1], L, K)
+            xv = buf[ring % 3]
+            xl = buf[(ring + 2) % 3] if ring > 0 else xv
+            xh = buf[(ring + 1) % 3] if ring + 1 < n_rings else xv
+            d = keep * (1.0 - q_down[ring] - q_up[ring])
+            a = keep * q_down[ring] if ring > 0 else 0.0
+            c = keep * q_up[ring] if ring + 1 < n_rings else 0.0
+            ov = out[mb + ring * L:mb + (ring + 1) * L]
+            rv = renew[ring * renew_stride:ring * renew_stride + L]
+            if K == 3:  # one pass: move, renew, normalise
+                for j in range(ns):
+                    y0 = d * xv[3 * j] + a * xl[3 * j] + c * xh[3 * j] + rv[3 * j]
+                    y1 = d * xv[3 * j + 1] + a * xl[3 * j + 1] + c * xh[3 * j + 1] + rv[3 * j + 1]
+                    y2 = d * xv[3 * j + 2] + a * xl[3 * j + 2] + c * xh[3 * j + 2] + rv[3 * j + 2]
+                    inv = 1.0 / (y0 + y1 + y2)
+                    ov[3 * j] = y0 * inv
+                    ov[3 * j + 1] = y1 * inv
+                    ov[3 * j + 2] = y2 * inv
             else:
-                tot = 0.0
-                for q in range(k):
-                    out[o, q] = 0.0
-                for z in range(indptr[c], indptr[c + 1]):
-                    w = data[z]
-                    j = base + indices[z]
-                    for q in range(k):
-                        out[o, q] += w * P[j, q]
-                for q in range(k):
-                    v = keep * out[o, q] + renew[r, q]
-                    out[o, q] = v
-                    tot += v
-                inv = 1.0 / tot
-                for q in range(k):
-                    out[o, q] *= inv
+                for x in range(L):
+                    ov[x] = d * xv[x] + a * xl[x] + c * xh[x] + rv[x]
+                for j in range(ns):  # remove rounding: each cell sums to 1
+                    t = 0.0
+                    for k in range(K):
+                        t += ov[j * K + k]
+                    inv = 1.0 / t
+                    for k in range(K):
+                        ov[j * K + k] *= inv
 
 
 class KeplerianAdvection:
@@ -277,6 +325,7 @@ class KeplerianAdvection:
     ``KeplerianAdvection(grid, step_s, e_max=0.05, persistence=0.99, prior=None)``.
     ``prior`` (K,) or (N, K) is the distribution a renewed cell is drawn from; required
     when ``persistence < 1``. :meth:`predict` moves every sensor's map one step in place.
+    It keeps scratch buffers between calls: use one instance per thread.
     """
 
     name = "keplerian-advection"
@@ -293,8 +342,9 @@ class KeplerianAdvection:
         if self.persistence < 1.0 and self.prior is None:
             raise ValueError(f"prior is required when persistence < 1 (got persistence = {self.persistence!r}): "
                              "a renewed cell is drawn from it")
-        self.matrix = advection_matrix(grid, self.step_s, self.e_max)
+        self.matrix, self._factors = _advection(grid, self.step_s, self.e_max)
         self._renew = self._renewal()
+        self._flat_renew: dict[int, np.ndarray] = {}
         self._scratch = None
 
     def _check_prior(self, prior) -> np.ndarray:
@@ -311,6 +361,12 @@ class KeplerianAdvection:
         if self.prior is None:
             return None
         return np.ascontiguousarray((1.0 - self.persistence) * self.prior)
+
+    def __getstate__(self):  # scratch buffers are rebuilt on demand (smaller pickles for worker processes)
+        state = dict(self.__dict__)
+        state["_scratch"] = None
+        state["_flat_renew"] = {}
+        return state
 
     @property
     def params(self) -> dict:
@@ -340,6 +396,22 @@ class KeplerianAdvection:
     def _renew_for(self, k: int) -> np.ndarray:
         return self._renew if self._renew is not None else np.zeros((1, k))
 
+    def _renew_flat(self, k: int) -> tuple[np.ndarray, int]:
+        """Flat renewal terms per cell and state and their ring stride, for the kernel.
+
+        A prior that is the same in every cell (or none) is stored for one ring (stride 0).
+        """
+        hit = self._flat_renew.get(k)
+        if hit is None:
+            r = self._renew_for(k)
+            L = self.grid.n_sectors * k
+            if r.shape[0] == 1 or np.all(r == r[:1]):
+                hit = (np.ascontiguousarray(np.tile(r[0], self.grid.n_sectors)), 0)
+            else:
+                hit = (np.ascontiguousarray(r).reshape(-1), L)
+            self._flat_renew[k] = hit
+        return hit
+
     def predict(self, logp: np.ndarray) -> None:
         """Move S log-belief maps ``logp`` (S*N, K) one step, in place (numba kernel).
 
@@ -349,14 +421,15 @@ class KeplerianAdvection:
         S, k = self._shape(logp)
         if not logp.flags.c_contiguous or not logp.flags.writeable:
             raise ValueError("logp must be a writeable C-contiguous array (it is updated in place)")
-        if self._scratch is None or self._scratch.shape != logp.shape:
-            self._scratch = np.empty_like(logp)
-        P = self._scratch
+        if self._scratch is None or self._scratch[0].shape != logp.shape:
+            self._scratch = (np.empty_like(logp), np.empty((3, self.grid.n_sectors * k)))
+        P, buf = self._scratch
+        f = self._factors
+        renew, stride = self._renew_flat(k)
         with np.errstate(under="ignore", divide="ignore"):
             np.exp(logp, out=P)
-            T = self.matrix
-            _advect(P, logp, self.grid.n_cells, S, T.indptr, T.indices, T.data, self.persistence,
-                    self._renew_for(k))
+            _advect(P.reshape(-1), logp.reshape(-1), S, self.grid.n_rings, k, f.offsets, f.weights, f.lengths,
+                    f.q_down, f.q_up, self.persistence, renew, stride, buf)
             np.log(logp, out=logp)
 
     def predict_reference(self, logp: np.ndarray) -> None:

@@ -279,3 +279,17 @@ def test_matrix_is_cached_per_grid_step_and_eccentricity():
     assert advection_matrix(grid, 30.0, 0.05) is not a
     assert advection_matrix(grid, 60.0, 0.02) is not a
     assert not a.data.flags.writeable
+
+
+
+def test_kernel_equals_the_csr_reference_on_larger_maps():
+    grid = PolarGrid.uniform(30, 50)
+    rng = np.random.default_rng(3)
+    for S in (1, 3):
+        for k, prior in ((3, rng.dirichlet(np.ones(3), size=grid.n_cells)), (2, np.array([0.6, 0.4]))):
+            model = KeplerianAdvection(grid, 600.0, e_max=0.1, persistence=0.9, prior=prior)
+            logp = np.log(rng.dirichlet(np.ones(k), size=S * grid.n_cells))
+            ref = logp.copy()
+            model.predict(logp)
+            model.predict_reference(ref)
+            np.testing.assert_allclose(logp, ref, rtol=0, atol=1e-13)

@@ -20,7 +20,7 @@ from ssa.domain import PolarGrid
 from ssa.recording import Recorder, read_metadata
 from ssa.scenario import ScenarioError, load_scenario, parse_scenario, scenario_with
 from ssa.scenario.model import ADVECTION_DEFAULTS
-from ssa.simulation import Simulation, simulate
+from ssa.simulation import Simulation, simulate, truth_of_cells
 from ssa.transition import DEFAULT_E_MAX, DEFAULT_PERSISTENCE, KeplerianAdvection, make_transition
 from ssa.world import SensorSet, World
 
@@ -180,11 +180,12 @@ def _off_geo_missed(scenario, transition: str, seed: int) -> tuple[float, float]
         cells = sim.last_object_cells
         inside = cells >= 0
         c = np.where(inside, cells, 0)
+        truth = truth_of_cells(cells, world.object_ids, labels, world.grid.n_cells)[0][c]
         decided = sim.decided[:, c] & inside[None, :]
         dec = sim.decision[:, c]
         empty = decided & (dec == 0)
         missed += (empty & (sim.n_obs[:, c] > 0))[:, ~geo].sum()
-        geo_err += (empty | (decided & (dec != 0) & (dec != labels)))[:, geo].sum()
+        geo_err += (empty | (decided & (dec != 0) & (dec != truth)))[:, geo].sum()
     return missed, geo_err
 
 

@@ -17,9 +17,11 @@ Counts, per step, summed over sensors (each sensor keeps its own map and decisio
   counting only cells the sensor has absorbed at least one observation of (own or
   fused) by then (a sensor's claim about a place it has looked at). The headline figure.
 * ``missed_off_geo_any``: the same without the "has observed" condition.
-* ``miscls_off_geo``: off-GEO objects whose cell is decided as the other class.
-* ``geo_errors``: GEO objects whose cell is decided empty or as the other class.
-* ``geo_correct``: GEO objects whose cell is decided correctly (knowledge kept).
+* ``miscls_off_geo``: off-GEO objects whose cell is decided as a class other than the
+  cell's true state (the loop's truth rule: in a shared cell the lowest id decides).
+* ``geo_errors``: GEO objects whose cell is decided empty or as another class than its
+  true state.
+* ``geo_correct``: GEO objects whose cell is decided as its true state (knowledge kept).
 * ``false``, ``missed``, ``misclassified``: the loop's all-cell counts (SimulationResult).
 * ``n_obs``: observations taken in the step.
 
@@ -39,7 +41,7 @@ import numpy as np
 from orbits.constants import R_GEO
 from ssa.build import build_world, population_rng
 from ssa.scenario import load_scenario, scenario_with
-from ssa.simulation import Simulation
+from ssa.simulation import Simulation, truth_of_cells
 
 HERE = Path(__file__).resolve().parent
 SCENARIOS = ("leo-meo-mix", "sbss-paper")
@@ -47,11 +49,17 @@ MODELS = {  # label -> belief overrides
     "identity": {"belief.transition": "identity"},
     "advection": {"belief.transition": "keplerian-advection"},  # defaults e_max 0.05, persistence 0.99
 }
-SENSITIVITY = {  # leo-meo-mix only
-    "advection p=1": {"belief.transition": "keplerian-advection", "belief.persistence": 1.0},
-    "advection p=0.999": {"belief.transition": "keplerian-advection", "belief.persistence": 0.999},
-    "advection e_max=0.01": {"belief.transition": "keplerian-advection", "belief.e_max": 0.01},
-    "advection e_max=0.2": {"belief.transition": "keplerian-advection", "belief.e_max": 0.2},
+_ADV = "keplerian-advection"
+SENSITIVITY = {  # scenario -> label -> overrides (reported in full, whatever they show)
+    "leo-meo-mix": {
+        "advection p=1": {"belief.transition": _ADV, "belief.persistence": 1.0},
+        "advection p=0.999": {"belief.transition": _ADV, "belief.persistence": 0.999},
+        "advection e_max=0.01": {"belief.transition": _ADV, "belief.e_max": 0.01},
+        "advection e_max=0.2": {"belief.transition": _ADV, "belief.e_max": 0.2},
+    },
+    "sbss-paper": {
+        "advection p=1": {"belief.transition": _ADV, "belief.persistence": 1.0},
+    },
 }
 SERIES = ("missed_off_geo", "missed_off_geo_any", "miscls_off_geo", "geo_errors", "geo_correct",
           "false", "missed", "misclassified", "n_obs")
@@ -78,17 +86,18 @@ def run_one(scenario, overrides: dict) -> dict:
         cells = sim.last_object_cells
         inside = cells >= 0
         c = np.where(inside, cells, 0)
+        truth = truth_of_cells(cells, world.object_ids, labels, world.grid.n_cells)[0][c]  # (No,)
         decided = sim.decided[:, c] & inside[None, :]  # (S, No)
         dec = sim.decision[:, c]
         observed = sim.n_obs[:, c] > 0
         says_empty = decided & (dec == 0)
-        wrong_class = decided & (dec != 0) & (dec != labels[None, :])
+        wrong_class = decided & (dec != 0) & (dec != truth[None, :])
         off = ~geo
         out["missed_off_geo"][k] = (says_empty & observed)[:, off].sum()
         out["missed_off_geo_any"][k] = says_empty[:, off].sum()
         out["miscls_off_geo"][k] = wrong_class[:, off].sum()
         out["geo_errors"][k] = (says_empty | wrong_class)[:, geo].sum()
-        out["geo_correct"][k] = (decided & (dec == labels[None, :]))[:, geo].sum()
+        out["geo_correct"][k] = (decided & (dec == truth[None, :]))[:, geo].sum()
         out["false"][k] = m.false.sum()
         out["missed"][k] = m.missed.sum()
         out["misclassified"][k] = m.misclassified.sum()
@@ -218,22 +227,24 @@ def figures(res: dict, names) -> list[Path]:
         plt.close(fig)
         made.append(path)
 
-    sens = [lab for (n, lab) in res if n == "leo-meo-mix"]
-    if len(sens) > 2:
-        t_h = res[("leo-meo-mix", sens[0])][0]["t_s"] / 3600.0
+    for name in names:
+        sens = [lab for (n, lab) in res if n == name]
+        if len(sens) <= 2:
+            continue
+        t_h = res[(name, sens[0])][0]["t_s"] / 3600.0
         fig, axes = plt.subplots(1, 3, figsize=(13, 3.8), sharex=True)
         for ax, key, title in ((axes[0], "missed_off_geo", "off-GEO missed (observed cells)"),
                                (axes[1], "geo_correct", "GEO objects decided correctly"),
                                (axes[2], "n_obs", "observations per step")):
             for lab in sens:
-                stack = np.stack([r["series"][key] for r in res[("leo-meo-mix", lab)]])
+                stack = np.stack([r["series"][key] for r in res[(name, lab)]])
                 ax.plot(t_h, stack.mean(axis=0), color=COLORS[lab], lw=1, label=lab)
-            ax.set_title(f"leo-meo-mix: {title}", fontsize=9)
+            ax.set_title(f"{name}: {title}", fontsize=9)
             ax.set_xlabel("time [h]")
             ax.grid(alpha=0.3)
         axes[0].legend(fontsize=7)
         fig.tight_layout()
-        path = HERE / "leo-meo-mix-sensitivity.png"
+        path = HERE / f"{name}-sensitivity.png"
         fig.savefig(path, dpi=110)
         plt.close(fig)
         made.append(path)
@@ -247,7 +258,8 @@ def main(argv=None) -> int:
     args = ap.parse_args(argv)
     res = study(SCENARIOS, MODELS, args.runs)
     if not args.no_sensitivity:
-        res.update(study(("leo-meo-mix",), SENSITIVITY, args.runs))
+        for name, models in SENSITIVITY.items():
+            res.update(study((name,), models, args.runs))
     summary = summarise(res)
     (HERE / "results.json").write_text(json.dumps(summary, indent=1, sort_keys=True) + "\n")
     np.savez_compressed(HERE / "series.npz", **{
