@@ -3,9 +3,10 @@
 The recording is made here with the simulator (``geo-belt``: 3,600 cells, 9 sensors,
 60 objects; 2 sidereal days at 60 s = 2,874 steps, or 6 h in ``--quick``), unless
 ``SSA_REPLAY_BENCH_FILE`` names an existing recording to use instead. Every figure has a
-baseline measured in the same run with the plain ``mcap`` reader (no index use beyond
-what ``make_reader`` does by itself) or ``ssa.recording.rebuild_belief`` (a streaming
-scan from the start of the file to the step).
+baseline measured in the same run with the plain ``mcap`` reader (``make_reader`` with
+``validate_crcs=True``, since the replay checks every chunk's CRC too; no index use
+beyond what ``make_reader`` does by itself) or ``ssa.recording.rebuild_belief`` (a
+streaming scan from the start of the file to the step).
 
 Goal (issue 5): opening the 2-day geo-belt recording and rebuilding one sensor's map at a
 random step takes <= 1 s.
@@ -54,14 +55,14 @@ def _plain_open(path: Path):
     return meta, static
 
 
-def _plain_metrics(path: Path) -> np.ndarray:
-    """The plain reader's full scan of /ssa/metrics into (T, S, 9)."""
+def _plain_metrics(path: Path, crc: bool = True) -> np.ndarray:
+    """The plain reader's full scan of /ssa/metrics into (T, S, 9) (chunk CRCs checked, as ours)."""
     from mcap.reader import make_reader
     from mcap_protobuf.decoder import DecoderFactory
 
     rows = []
     with open(path, "rb") as fh:
-        reader = make_reader(fh, decoder_factories=[DecoderFactory()])
+        reader = make_reader(fh, validate_crcs=crc, decoder_factories=[DecoderFactory()])
         for _s, _c, _r, m in reader.iter_decoded_messages(topics=["/ssa/metrics"], log_time_order=False):
             rows.append([(s.J, s.c_obs, s.n_obs_step, s.n_obs_total, s.n_fused_step, s.n_decided, s.missed,
                           s.false_detections, s.misclassified) for s in m.sensors])
@@ -69,13 +70,13 @@ def _plain_metrics(path: Path) -> np.ndarray:
 
 
 def _plain_cell_series(path: Path, cell: int, K: int) -> np.ndarray:
-    """The plain reader's scan of /ssa/belief (and keyframes) for one cell: (T, S, K)."""
+    """The plain reader's scan of /ssa/belief (and keyframes) for one cell: (T, S, K), CRCs checked."""
     from mcap.reader import make_reader
     from mcap_protobuf.decoder import DecoderFactory
 
     out, cur = [], None
     with open(path, "rb") as fh:
-        reader = make_reader(fh, decoder_factories=[DecoderFactory()])
+        reader = make_reader(fh, validate_crcs=True, decoder_factories=[DecoderFactory()])
         for _s, c, _r, m in reader.iter_decoded_messages(topics=["/ssa/belief", "/ssa/belief_keyframe"]):
             if c.topic == "/ssa/belief_keyframe":
                 cur = np.array([np.frombuffer(e.probabilities, "<f8").reshape(-1, K)[cell] for e in m.sensors])
@@ -149,6 +150,7 @@ def run(quick: bool) -> list[Result]:
                 return r.metrics()
         t_metrics = best_time(metrics_fresh, repeat=3, min_time=0.0)
         t_plain_metrics = best_time(lambda: _plain_metrics(path), repeat=2, min_time=0.0)
+        t_plain_nocrc = best_time(lambda: _plain_metrics(path, crc=False), repeat=2, min_time=0.0)
         ref = _plain_metrics(path)
         m = metrics_fresh()
         assert np.array_equal(ref[:, :, 0], m["J"]) and np.array_equal(ref[:, :, 3], m["n_obs_total"])
@@ -177,10 +179,11 @@ def run(quick: bool) -> list[Result]:
         Result("replay: one map at a random step, file open", t_map, "s", baseline=t_scan_map,
                baseline_name="ssa.recording.rebuild_belief (scan to the step)"),
         Result("replay: metrics() full scan (open included)", t_metrics, "s", baseline=t_plain_metrics,
-               baseline_name="plain mcap reader, /ssa/metrics decoded into the same arrays",
-               note=f"{size_mb / t_metrics:.0f} MB/s of file, {uncompressed_mb / t_metrics:.0f} MB/s uncompressed "
-                    f"(plain reader: {size_mb / t_plain_metrics:.0f} / {uncompressed_mb / t_plain_metrics:.0f} MB/s)"),
+               baseline_name="plain mcap reader (CRCs checked), /ssa/metrics into the same arrays",
+               note=f"{size_mb / t_metrics:.0f} MB/s of file, {uncompressed_mb / t_metrics:.0f} MB/s uncompressed; "
+                    f"plain reader {uncompressed_mb / t_plain_metrics:.0f} MB/s uncompressed, "
+                    f"{uncompressed_mb / t_plain_nocrc:.0f} MB/s without CRCs"),
         Result("replay: cell_series, one cell, all sensors and steps", t_series, "s", baseline=t_plain_series,
-               baseline_name="plain mcap reader over /ssa/belief + keyframes",
+               baseline_name="plain mcap reader (CRCs checked) over /ssa/belief + keyframes",
                note=f"{size_mb / t_series:.0f} MB/s of file, {uncompressed_mb / t_series:.0f} MB/s uncompressed"),
     ]

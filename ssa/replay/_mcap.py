@@ -423,7 +423,7 @@ class McapFile:
 
     @staticmethod
     def _unpack(payload: bytes, info: ChunkInfo) -> bytes:
-        """Decompress and CRC-check a chunk payload (no file access: safe in a worker thread)."""
+        """Decompress and CRC-check a chunk payload."""
         data = _decompress(payload, info.compression, info.uncompressed_size, info.offset)
         if info.crc and zlib.crc32(data) != info.crc:
             raise McapFormatError(f"chunk at offset {info.offset}: CRC mismatch (corrupt data)")
@@ -445,48 +445,6 @@ class McapFile:
         data = self._unpack(*self._payload(i))
         self._put(i, data)
         return data
-
-    def ahead(self, order, window: int = 4):
-        """Yield the chunk indices of ``order``, each cached by then; later ones decompress meanwhile.
-
-        The file is read in the calling thread; decompression and CRC run in one worker
-        thread (zstd and zlib release the GIL), overlapping with the caller's decoding.
-        """
-        order = list(order)
-        if len(order) < 3:
-            for i in order:
-                self.chunk_data(i)
-                yield i
-            return
-        from collections import deque
-        from concurrent.futures import ThreadPoolExecutor
-
-        with ThreadPoolExecutor(max_workers=1) as pool:
-            pending: deque = deque()
-            it = iter(order)
-
-            def submit() -> None:
-                i = next(it, None)
-                if i is None:
-                    return
-                if i in self._cache:
-                    pending.append((i, None))
-                else:
-                    pending.append((i, pool.submit(self._unpack, *self._payload(i))))
-
-            try:
-                for _ in range(window):
-                    submit()
-                while pending:
-                    i, fut = pending.popleft()
-                    if fut is not None:
-                        self._put(i, fut.result())
-                    submit()
-                    yield i
-            finally:
-                for _, fut in pending:
-                    if fut is not None:
-                        fut.cancel()
 
     def message(self, chunk: int, offset: int, channel_id: int, log_time: int) -> tuple[int, bytes]:
         """(sequence, payload) of the message record at ``offset`` in chunk ``chunk``, checked."""

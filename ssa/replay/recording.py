@@ -188,12 +188,12 @@ class Recording:
         return self._decode(topic, data)
 
     def _iter(self, topic: str, rows):
-        """(i, message) for the i-th of ``rows`` of ``topic``, in file order, chunks read ahead."""
+        """(i, message) for the i-th of ``rows`` of ``topic``, in file order."""
         for _topic, i, msg in self._scan({topic: rows}):
             yield i, msg
 
     def _scan(self, topic_rows: dict[str, np.ndarray]):
-        """(topic, i, message) for the i-th row of each topic, in file order (each chunk read once, ahead)."""
+        """(topic, i, message) for the i-th row of each topic, in file order (each chunk decompressed once)."""
         items = []
         for t, (topic, rows) in enumerate(topic_rows.items()):
             lt, ch, off = self._tables[topic]
@@ -203,15 +203,11 @@ class Recording:
         topics = list(topic_rows)
         allit = np.concatenate(items) if items else np.empty((0, 5), np.int64)
         allit = allit[np.lexsort((allit[:, 1], allit[:, 0]))]
-        bounds = np.flatnonzero(np.diff(allit[:, 0])) + 1
-        groups = np.split(allit, bounds) if len(allit) else []
-        chunks = [int(g[0, 0]) for g in groups]
         message = self._f.message
-        for g, _chunk in zip(groups, self._f.ahead(chunks)):
-            for ch, off, t, i, lt in g.tolist():
-                topic = topics[t]
-                _seq, data = message(ch, off, self._channel[topic], lt)
-                yield topic, i, self._decode(topic, data)
+        for ch, off, t, i, lt in allit.tolist():
+            topic = topics[t]
+            _seq, data = message(ch, off, self._channel[topic], lt)
+            yield topic, i, self._decode(topic, data)
 
     def _bad(self, what: str) -> RecordingError:
         return RecordingError(f"{self.path}: damaged recording: {what}")
