@@ -1,0 +1,128 @@
+"""``ssa-sim run`` as a user meets it: exit codes, messages, files written and left behind."""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from mcap.reader import make_reader
+
+from bad_scenarios import CASES
+from cli.main import main
+
+DATA = Path(__file__).parent / "data"
+SMALL = DATA / "scenario_small.toml"
+REPO = Path(__file__).resolve().parent.parent
+
+
+def _cli(*args, cwd, timeout=300, **kw):
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    return subprocess.run([sys.executable, "-m", "cli.main", *args], cwd=cwd, capture_output=True, text=True,
+                          timeout=timeout, env=env, **kw)
+
+
+def _status(path: Path) -> str:
+    with open(path, "rb") as fh:
+        meta = {m.name: m.metadata for m in make_reader(fh).iter_metadata()}
+    return meta["ssa-sim-result"]["status"]
+
+
+def test_run_small_scenario_writes_one_finished_recording(tmp_path):
+    out = tmp_path / "run.mcap"
+    p = _cli("run", str(SMALL), "-o", str(out), cwd=tmp_path)
+    assert p.returncode == 0, p.stderr
+    assert "sensors (final step)" in p.stdout and "objects" in p.stdout
+    assert sorted(x.name for x in tmp_path.iterdir()) == ["run.mcap"]  # no partial file left
+    assert _status(out) == "completed"
+
+
+def test_default_run_is_the_sbss_paper_scenario_named_after_it(tmp_path):
+    p = _cli("run", "--duration", "1800", "--quiet", cwd=tmp_path)
+    assert p.returncode == 0, p.stderr
+    assert p.stdout == ""  # --quiet: no summary
+    assert [x.name for x in tmp_path.iterdir()] == ["sbss-paper.mcap"]
+    with open(tmp_path / "sbss-paper.mcap", "rb") as fh:
+        meta = {m.name: m.metadata for m in make_reader(fh).iter_metadata()}
+    assert meta["ssa-sim"]["scenario_name"] == "sbss-paper"
+    assert "ssa-sim run --duration 1800 --quiet" in meta["ssa-sim"]["command_line"]
+
+
+@pytest.mark.parametrize("path,expected", CASES, ids=[c[0].stem for c in CASES])
+def test_malformed_scenarios_exit_2_naming_the_field_and_leave_no_file(path, expected, tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    out = tmp_path / "out.mcap"
+    rc = main(["run", str(path), "-o", str(out)])
+    err = capsys.readouterr().err
+    assert rc == 2
+    assert expected in err
+    assert "Traceback" not in err
+    assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("args,expected", [
+    (["--step", "-5"], "simulation.step_s"),
+    (["--duration", "0"], "simulation.duration_s"),
+    (["--step", "99999"], "simulation.step_s"),
+    (["--seed", "-1"], "simulation.seed"),
+    (["--builtin", "no-such"], "no-such"),
+    (["-o", "missing-dir/x.mcap"], "--output"),
+    (["-o", "x.txt"], "--output"),
+    (["--step", "abc"], "--step"),
+])
+def test_bad_command_line_values_exit_2(args, expected, tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(SystemExit) as exc:  # argparse type errors exit from inside the parser
+        raise SystemExit(main(["run", str(SMALL), *args] if "--builtin" not in args else ["run", *args]))
+    assert exc.value.code == 2
+    err = capsys.readouterr().err
+    assert expected in err and "Traceback" not in err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_sigint_finishes_the_file_marks_it_interrupted_and_exits_130(tmp_path):
+    out = tmp_path / "long.mcap"
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    proc = subprocess.Popen([sys.executable, "-m", "cli.main", "run", "--builtin", "sbss-paper", "--step", "1",
+                             "-o", str(out), "--quiet"], cwd=tmp_path, env=env, stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 120
+    while time.time() < deadline and not any(p.name.endswith(".partial") for p in tmp_path.iterdir()):
+        time.sleep(0.1)
+    time.sleep(1.0)
+    proc.send_signal(signal.SIGINT)
+    stdout, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == 130, stderr
+    assert "interrupted" in stderr and "Traceback" not in stderr
+    assert [p.name for p in tmp_path.iterdir()] == ["long.mcap"]
+    assert _status(out) == "interrupted"
+
+
+def test_killed_run_leaves_a_partial_file_readable_up_to_the_last_flush(tmp_path):
+    scenario = tmp_path / "quick-flush.toml"
+    text = SMALL.read_text().replace("duration_s = 7200.0", "duration_s = 172800.0").replace(
+        "step_s = 60.0", "step_s = 1.0").replace("keyframe_every = 50", "keyframe_every = 50\nflush_seconds = 0.2")
+    scenario.write_text(text)
+    out = tmp_path / "killed.mcap"
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    proc = subprocess.Popen([sys.executable, "-m", "cli.main", "run", str(scenario), "-o", str(out), "--quiet"],
+                            cwd=tmp_path, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 120
+    partial = None
+    while time.time() < deadline:
+        partials = [p for p in tmp_path.iterdir() if p.name.endswith(".partial")]
+        if partials and partials[0].stat().st_size > 50_000:
+            partial = partials[0]
+            break
+        time.sleep(0.1)
+    proc.kill()
+    proc.wait(timeout=30)
+    assert partial is not None and not out.exists()
+    from ssa.recording import read_messages
+
+    steps = [m.step for _, _, m in read_messages(partial, topics=["/ssa/truth"])]
+    assert len(steps) > 10 and steps == list(range(len(steps)))  # a clean prefix of the run
