@@ -27,6 +27,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--every", type=int, metavar="N", help="with --cell: print every N-th step (default: ~25 rows)")
     p.add_argument("--changes", action="store_true", help="with --cell: print only the steps where it changed")
     p.add_argument("--metrics-csv", metavar="OUT", help="write every step's per-sensor metrics to OUT")
+    p.add_argument("--check", action="store_true",
+                   help="read the whole file first (every chunk's CRC, every indexed message): exit 2 if damaged")
     p.set_defaults(func=run)
 
 
@@ -71,6 +73,10 @@ def run(args) -> int:
         else:
             warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
     with rec:
+        if args.check:
+            n = rec.verify()
+            print(f"check: {len(rec._f.chunks)} chunks ({n / 1e6:.1f} MB uncompressed) and every indexed message "
+                  "read without damage")
         if args.cell is None:
             print(format_summary(rec.summary()))
         else:

@@ -145,6 +145,17 @@ def test_bad_input_exits_2_with_a_message(recording, tmp_path, case, extra, mess
     assert "Traceback" not in err and out == ""
 
 
+def test_check_reads_the_whole_file(recording, tmp_path):
+    code, out, _ = _run(["replay", str(recording), "--check"])
+    assert code == 0 and "read without damage" in out and "status:    completed" in out
+    data = bytearray(recording.read_bytes())
+    data[len(data) // 2] ^= 0x10  # somewhere in the data section, away from what the summary reads
+    bad = tmp_path / "bad.mcap"
+    bad.write_bytes(bytes(data))
+    code, out, err = _run(["replay", str(bad), "--check"])
+    assert code == 2 and "damaged recording while checking the file" in err and out == ""
+
+
 def test_through_a_real_process(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "cli.main", "replay", str(tmp_path / "none.mcap")],
                           capture_output=True, text=True, cwd=Path(__file__).parents[1])

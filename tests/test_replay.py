@@ -382,8 +382,14 @@ def test_corrupt_chunk_is_reported_when_read(small, tmp_path):
     path = tmp_path / "badchunk.mcap"
     path.write_bytes(bytes(data))
     with open_recording(path) as r:  # opening reads only the index
+        r.belief(1, 0)  # the first chunks are intact
         with pytest.raises(RecordingError, match="damaged recording"):
             r.metrics()
+    with open_recording(path) as r:
+        with pytest.raises(RecordingError, match="damaged recording while checking the file"):
+            r.verify()
+    with open_recording(small.path) as r:
+        assert r.verify() == sum(c.uncompressed_size for c in r._f.chunks)
 
 
 def test_missing_directory_and_non_mcap_files_are_refused(tmp_path):

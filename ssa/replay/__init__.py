@@ -43,6 +43,7 @@ Queries (each decodes only its topics and caches what it can)
     rec.object_outcomes(source="auto") -> list[ssa.records.ObjectOutcome] (id, label, first_view_s,
         first_correct_s, first_correct_sensor): /ssa/summary when present, else recomputed
     rec.first_correct_by_sensor() -> (No, S) [s], NaN never
+    rec.verify() -> bytes checked: every chunk's CRC and every indexed message record (RecordingError at damage)
     rec.summary() -> RunSummary (what ``ssa-sim replay FILE`` prints; ``format_summary``)
     Metrics / CellSeries / Tracks .to_csv(path): one header row with units, long format
 

@@ -307,6 +307,23 @@ class Recording:
             what = f"no complete step is readable (0 of {self.n_steps_planned} planned)"
         return f"{self.path}: truncated recording (no summary or footer: a killed run? {where}); {what}"
 
+    @_guarded("checking the file")
+    def verify(self) -> int:
+        """Read every chunk (CRC checked) and every indexed message record; return the bytes checked.
+
+        Queries check only what they read; this checks the whole file, raising
+        :class:`RecordingError` at the first damage.
+        """
+        mf = self._f
+        total = 0
+        for i in range(len(mf.chunks)):
+            total += len(mf.chunk_data(i))
+        for topic, (lt, ch, off) in self._tables.items():
+            cid = self._channel[topic]
+            for l_, c_, o_ in zip(lt.tolist(), ch.tolist(), off.tolist()):
+                mf.message(c_, o_, cid, l_)
+        return total
+
     # -- static facts ------------------------------------------------------------------
 
     @property
