@@ -5,8 +5,11 @@ study on process pools of 1 and 2 workers, a Dask LocalCluster of 2 workers, and
 this process; the baseline of every figure is measured in the same call:
 
 - speed-up: study wall time on 1 worker / on 2 workers (goal >= 1.8x), with pool
-  start-up (spawning, imports, numba cache loads) included, and in steady state (the
-  workers' span from the first task start to the last task end);
+  start-up (forking the workers, numba cache loads) included, and in steady state (the
+  workers' span from the first task start to the last task end); the fork server (once
+  per process: imports, IERS table) is started before timing. Beside it, what the
+  machine offers at the moment: 1 vs 2 independent plain processes running the same
+  simulations (other engineers' jobs share the 2 cores);
 - overhead per run: (workers x study wall time - sum of in-worker ``simulate`` times) /
   runs, as a share of the mean ``simulate`` time (goal <= 5 %), whole study and steady state;
 - the engine's in-process (serial) cost per run against direct ``build_world`` +
@@ -38,6 +41,41 @@ def _load_note() -> str:
     return f"load average {la:.1f} on {os.cpu_count()} cores at the start"
 
 
+_PLAIN = """
+import sys, time
+from ssa.build import build_world
+from ssa.scenario import load_scenario, scenario_with
+from ssa.simulation import simulate
+base = load_scenario("sbss-paper").with_overrides(duration_s=float(sys.argv[1]))
+w, _ = build_world(base); simulate(w)  # warm-up, not timed
+print("ready", flush=True); sys.stdin.readline()
+t0 = time.perf_counter()
+for seed in range(int(sys.argv[2])):
+    w, _ = build_world(scenario_with(base, {"simulation.seed": seed})); simulate(w)
+print(time.perf_counter() - t0, flush=True)
+"""
+
+
+def _plain_processes(n_procs: int, runs_each: int, duration_s: float) -> float:
+    """Wall time of ``n_procs`` independent plain Python processes each simulating
+    ``runs_each`` runs, started together once all are warm: what the machine gives."""
+    import subprocess
+    import sys
+
+    procs = [subprocess.Popen([sys.executable, "-c", _PLAIN, str(duration_s), str(runs_each)], text=True,
+                              stdin=subprocess.PIPE, stdout=subprocess.PIPE) for _ in range(n_procs)]
+    for p in procs:
+        assert p.stdout.readline().strip() == "ready"
+    t0 = time.perf_counter()
+    for p in procs:
+        p.stdin.write("go\n")
+        p.stdin.flush()
+    for p in procs:
+        p.stdout.readline()
+        p.wait()
+    return time.perf_counter() - t0
+
+
 def run(quick: bool) -> list[Result]:
     base = load_scenario("sbss-paper")
     if quick:
@@ -47,6 +85,9 @@ def run(quick: bool) -> list[Result]:
     steps = base.n_steps
     note = _load_note()
 
+    from ssa.study import run_tasks
+
+    run_tasks(abs, [1], Engine.process(1))  # start the fork server (once per process) before timing
     res = {}
     for name, eng in (("1", Engine.process(1)), ("2", Engine.process(2)), ("dask2", Engine.dask_local(2)),
                       ("serial", Engine.serial())):
@@ -68,6 +109,11 @@ def run(quick: bool) -> list[Result]:
     t_direct = time.perf_counter() - t0
 
     ov1, ov2 = res["1"].overhead(), res["2"].overhead()
+    # what two plain processes get on this machine now (other engineers' jobs included)
+    each = max(2, runs // 4)
+    t_plain1 = _plain_processes(1, 2 * each, base.simulation.duration)
+    t_plain2 = _plain_processes(2, each, base.simulation.duration)
+    machine = t_plain1 / t_plain2
     out = [
         Result(f"study: sbss-paper {runs} runs x {steps} steps, 2 workers (pool, whole study)", ov2["wall_s"], "s",
                baseline=ov1["wall_s"], baseline_name="same study on 1 worker",
@@ -76,7 +122,13 @@ def run(quick: bool) -> list[Result]:
                     f"{ov1['first_start_s']:.1f} s (1 worker); {note}"),
         Result("study: 2 workers, steady state (first task start to last end)", ov2["span_s"], "s",
                baseline=ov1["span_s"], baseline_name="1 worker, steady state",
-               goal=f">= {SPEEDUP_GOAL}x", met=ov1["span_s"] / ov2["span_s"] >= SPEEDUP_GOAL),
+               goal=f">= {SPEEDUP_GOAL}x", met=ov1["span_s"] / ov2["span_s"] >= SPEEDUP_GOAL,
+               note=f"mean simulate per run: {ov1['simulate_mean_s']:.2f} s on 1 worker, "
+                    f"{ov2['simulate_mean_s']:.2f} s on 2"),
+        Result(f"machine: 2 plain processes x {each} runs (no engine)", t_plain2, "s", baseline=t_plain1,
+               baseline_name=f"1 plain process x {2 * each} runs",
+               note=f"the best 2-way speed-up the machine offers now: {machine:.2f}x; engine / machine = "
+                    f"{ov1['wall_s'] / ov2['wall_s'] / machine:.2f} (whole study)"),
     ]
     for label, ov in (("1 worker", ov1), ("2 workers", ov2)):
         out.append(Result(

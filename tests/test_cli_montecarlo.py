@@ -122,3 +122,16 @@ def test_subprocess_no_traceback(tmp_path):
                        cwd=Path(__file__).parent.parent)
     assert p.returncode == 2 and "decision.gamma" in p.stderr and "Traceback" not in p.stderr
     assert not list(tmp_path.iterdir())
+
+
+def test_unreachable_scheduler_exit_2(tmp_path, capsys, monkeypatch):
+    pytest.importorskip("distributed")
+    import ssa.study._dask as dask_engine
+
+    monkeypatch.setattr(dask_engine, "CONNECT_TIMEOUT_S", 1)
+    out = tmp_path / "r.csv"
+    argv = ["montecarlo", SMALL, "--runs", "1", "--duration", "300", "--scheduler", "tcp://127.0.0.1:9", "-o", str(out)]
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert "--scheduler tcp://127.0.0.1:9: cannot connect" in err and "Traceback" not in err
+    assert not out.exists()

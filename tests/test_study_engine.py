@@ -240,3 +240,24 @@ def test_grid_study_chunks_on_a_pool():
     direct = run_grid_study(4, [1, 2], **kw)
     chunked = run_grid_study_engine(4, [1, 2], chunk_runs=1, engine=Engine.process(2), **kw)
     assert chunked.to_csv() == direct.to_csv()
+
+
+def test_sensor_count_sweep_columns_union():
+    scenario = load_scenario(SMALL).with_overrides(duration_s=300.0)
+    res = run_study(scenario, 1, ["sensors.count=1,2"], engine=Engine.serial())
+    t = res.table
+    assert list(t["sensors.count"]) == [1, 2]
+    assert math.isnan(t["s2_J"][0]) and np.isfinite(t["s2_J"][1])
+    assert t["observations"][0] == t["s1_observations"][0]
+    assert t["observations"][1] == t["s1_observations"][1] + t["s2_observations"][1]
+
+
+def test_population_redrawn_per_run_seed():
+    """Different seeds draw different populations (scenario_small has 5 random GEO objects)."""
+    scenario = load_scenario(SMALL).with_overrides(duration_s=300.0)
+    plan = plan_study(scenario, 2, master_seed=3)
+    from ssa.scenario import objects_at_epoch
+    from ssa.study.runs import run_scenario
+
+    a, b = (objects_at_epoch(run_scenario(t.scenario_text, t.seed)) for t in plan.tasks)
+    assert a.ids.tolist() == b.ids.tolist() and not np.array_equal(a.anomaly_rad, b.anomaly_rad)

@@ -138,3 +138,15 @@ def test_run_seeds_are_spawned_children():
         run_seeds(7, 0)
     with pytest.raises(ValueError, match="master_seed"):
         run_seeds(-1, 3)
+
+
+from hypothesis import given, settings, strategies as st  # noqa: E402
+
+_atom = st.text(alphabet="abcxyz019.-_ ", min_size=1, max_size=6).map(str.strip).filter(bool)
+_value = st.one_of(_atom, st.lists(_atom, min_size=1, max_size=3).map(lambda xs: "[" + ",".join(xs) + "]"))
+
+
+@settings(max_examples=80, deadline=None)
+@given(st.lists(_value, min_size=1, max_size=6))
+def test_split_values_round_trip(values):
+    assert split_values(",".join(values)) == values

@@ -119,3 +119,42 @@ def test_parquet(tmp_path):
     t.to_parquet(tmp_path / "t.parquet")
     back = pq.read_table(tmp_path / "t.parquet").to_pydict()
     assert back["point"] == [0, 1] and back["s"] == ["ok", "failed"]
+
+
+from hypothesis import given, settings, strategies as st  # noqa: E402
+
+_vals = st.lists(st.floats(-1e6, 1e6, allow_nan=False), min_size=2, max_size=30)
+
+
+@settings(max_examples=60, deadline=None)
+@given(_vals, st.randoms(use_true_random=False))
+def test_t_interval_properties(values, rnd):
+    mean, sd, lo, hi, n = t_interval(np.array(values))
+    assert n == len(values)
+    assert lo <= mean + 1e-9 * (1 + abs(mean)) and mean <= hi + 1e-9 * (1 + abs(mean))
+    shuffled = list(values)
+    rnd.shuffle(shuffled)
+    m2, sd2, lo2, hi2, _ = t_interval(np.array(shuffled))
+    assert m2 == pytest.approx(mean, abs=1e-6) and sd2 == pytest.approx(sd, rel=1e-9, abs=1e-6)
+    # shifting the data shifts the interval
+    m3, _, lo3, hi3, _ = t_interval(np.array(values) + 10.0)
+    assert m3 == pytest.approx(mean + 10.0, abs=1e-6) and (hi3 - lo3) == pytest.approx(hi - lo, rel=1e-6, abs=1e-6)
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.lists(st.tuples(st.integers(0, 3), st.floats(-100, 100, allow_nan=False)), min_size=1, max_size=40),
+       st.randoms(use_true_random=False))
+def test_aggregate_independent_of_row_order(rows, rnd):
+    """Groups come out in order of first appearance; their statistics do not depend on row order."""
+    def agg_of(rs):
+        t = Table({"g": [g for g, _ in rs], "status": ["ok"] * len(rs), "v": [v for _, v in rs]})
+        a = aggregate(t, by=["g"], metrics=["v"])
+        return {g: (a["v_mean"][i], a["v_n"][i]) for i, g in enumerate(a["g"])}
+
+    shuffled = list(rows)
+    rnd.shuffle(shuffled)
+    a, b = agg_of(rows), agg_of(shuffled)
+    assert a.keys() == b.keys()
+    for g in a:
+        assert a[g][1] == b[g][1] == sum(1 for k, _ in rows if k == g)
+        assert a[g][0] == pytest.approx(b[g][0], abs=1e-9)

@@ -17,6 +17,7 @@ Runs ``sbss-paper`` (2 sidereal days at 60 s steps) for gamma = 0.005, 0.01, 0.0
 from __future__ import annotations
 
 import argparse
+import json
 import math
 import sys
 from pathlib import Path
@@ -41,7 +42,7 @@ def wilson(k: int, n: int, z: float = 1.959964) -> tuple[float, float]:
 
 
 def main() -> int:
-    from ssa.study import Engine, plot_metric, run_study
+    from ssa.study import Engine, Table, aggregate, plot_metric, run_study
 
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--runs", type=int, default=24)
@@ -50,6 +51,7 @@ def main() -> int:
     ap.add_argument("--dask-local", type=int, default=None)
     ap.add_argument("--out", default=str(HERE))
     ap.add_argument("--duration", type=float, default=None, help="override the duration [s] (smoke tests)")
+    ap.add_argument("--from-csv", action="store_true", help="redraw figures and tables from the saved CSVs")
     args = ap.parse_args()
     engine = Engine.dask_local(args.dask_local) if args.dask_local else Engine.process(args.workers)
     out = Path(args.out)
@@ -57,13 +59,23 @@ def main() -> int:
     from ssa.scenario import load_scenario
 
     scenario = load_scenario("sbss-paper").with_overrides(duration_s=args.duration)
-    res = run_study(scenario, args.runs, [f"decision.gamma={GAMMAS}"], master_seed=args.seed, engine=engine,
-                    series_points=25, progress=sys.stderr.isatty())
-    t = res.table
-    agg = res.aggregate()
-    t.to_csv(out / "sbss_gamma_runs.csv")
+    if args.from_csv:  # figures and tables again from the saved tables, no runs
+        t = Table.read_csv(out / "sbss_gamma_runs.csv")
+        series = Table.read_csv(out / "sbss_gamma_series.csv")
+        info = json.loads((out / "sbss_gamma_run.json").read_text())
+    else:
+        res = run_study(scenario, args.runs, [f"decision.gamma={GAMMAS}"], master_seed=args.seed, engine=engine,
+                        series_points=25, progress=sys.stderr.isatty())
+        t, series = res.table, res.series
+        ov = res.overhead()
+        info = {"runs": len(t), "per_gamma": args.runs, "seed": args.seed, "engine": res.report.engine,
+                "wall_s": round(ov["wall_s"], 1), "simulate_mean_s": round(ov["simulate_mean_s"], 3),
+                "failed": res.n_failed}
+        t.to_csv(out / "sbss_gamma_runs.csv")
+        series.to_csv(out / "sbss_gamma_series.csv")
+        (out / "sbss_gamma_run.json").write_text(json.dumps(info, indent=1) + "\n")
+    agg = aggregate(t, ["point", "decision.gamma"], [c for c in t.columns[6:]])
     agg.to_csv(out / "sbss_gamma_summary.csv")
-    res.series.to_csv(out / "sbss_gamma_series.csv")
     plot_metric(agg, ["missed", "false", "misclassified", "observations"], "decision.gamma", out / "sbss_gamma.png",
                 title=f"sbss-paper, 2 sidereal days at 60 s steps, {args.runs} runs per gamma (seed {args.seed})")
 
@@ -74,13 +86,19 @@ def main() -> int:
 
     gammas = agg["decision.gamma"]
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4))
-    for oid, name in ((1, "O1 (G, GEO)"), (2, "O2 (F, GEO)"), (3, "O3 (F, LEO)"), (4, "O4 (F, MEO)")):
-        m = agg[f"o{oid}_first_correct_s_mean"] / 3600
-        lo, hi = agg[f"o{oid}_first_correct_s_lo"] / 3600, agg[f"o{oid}_first_correct_s_hi"] / 3600
-        err = np.where(np.isfinite([m - lo, hi - m]), [m - lo, hi - m], 0.0)
-        ax1.errorbar(gammas, m, yerr=err, marker="o", capsize=3, label=name)
-    ax1.set_xscale("log"), ax1.set_yscale("symlog", linthresh=0.1)
-    ax1.set_xlabel("decision.gamma"), ax1.set_ylabel("first correct decision [h] (runs where it happened)")
+    for k, (oid, name) in enumerate(((1, "O1 (G, GEO)"), (2, "O2 (F, GEO)"), (3, "O3 (F, LEO)"), (4, "O4 (F, MEO)"))):
+        med, q1, q3 = [], [], []
+        for g in gammas:
+            v = t[f"o{oid}_first_correct_s"][(t["decision.gamma"] == g) & (t["status"] == "ok")] / 3600
+            v = v[np.isfinite(v)]
+            a, b, c = np.quantile(v, [0.25, 0.5, 0.75]) if len(v) else (np.nan,) * 3
+            q1.append(a), med.append(b), q3.append(c)
+        med, q1, q3 = map(np.array, (med, q1, q3))
+        x = gammas * (1 + 0.04 * (k - 1.5))  # small offsets so the bars do not overlap
+        ax1.errorbar(x, med, yerr=[med - q1, q3 - med], marker="o", capsize=3, label=name)
+    ax1.set_xscale("log"), ax1.set_yscale("log")
+    ax1.set_xlabel("decision.gamma"), ax1.set_ylabel("first correct decision [h]")
+    ax1.set_title("median and quartiles over the runs where it happened", fontsize="small")
     ax1.legend(fontsize="small"), ax1.grid(True, alpha=0.3)
     rows = []
     for i, g in enumerate(gammas):
@@ -99,7 +117,7 @@ def main() -> int:
     fig.savefig(out / "sbss_gamma_objects.png", dpi=120)
     plt.close(fig)
 
-    s = res.series
+    s = series
     fig, ax = plt.subplots(figsize=(6, 4))
     for g in gammas:
         sel = s["decision.gamma"] == g
@@ -112,10 +130,9 @@ def main() -> int:
     fig.savefig(out / "sbss_gamma_J.png", dpi=120)
     plt.close(fig)
 
-    ov = res.overhead()
-    lines = [f"{len(t)} runs ({args.runs} per gamma, master seed {args.seed}) on {res.report.engine}: "
-             f"{ov['wall_s']:.0f} s wall, mean simulate {ov['simulate_mean_s']:.2f} s per run, "
-             f"{res.n_failed} failed.", ""]
+    lines = [f"{info['runs']} runs ({info['per_gamma']} per gamma, master seed {info['seed']}) on {info['engine']}: "
+             f"{info['wall_s']:.0f} s wall, mean simulate {info['simulate_mean_s']:.2f} s per run, "
+             f"{info['failed']} failed.", ""]
 
     def ci(m, i, scale=1.0, digits=3):
         mean, lo, hi, n = (agg[f"{m}_{k}"][i] for k in ("mean", "lo", "hi", "n"))
@@ -135,10 +152,30 @@ def main() -> int:
     for i, (g, k, n, lo, hi) in enumerate(rows):
         objs = " | ".join(ci(f"o{o}_first_correct_s", i, scale=3600.0) for o in (1, 2, 3, 4))
         lines.append(f"| {g} | {objs} | {k}/{n} = {k / n:.2f} [{lo:.2f}, {hi:.2f}] |")
-    lines += ["", "Per object, share of runs ending decided correctly at its final cell by every observer:", "",
+    lines += ["", "Time to first correct decision [h]: median over all runs (never = infinity) and share of runs "
+              "where it happened within 1 h:", "",
+              "| gamma | O1 median | O1 <= 1 h | O2 median | O2 <= 4 h | O4 median | O4 <= 1 h |",
+              "|---|---|---|---|---|---|---|"]
+
+    def med(v):
+        m = np.median(np.where(np.isfinite(v), v, np.inf))
+        return "never" if not np.isfinite(m) else f"{m / 3600:.2f}"
+
+    for g in gammas:
+        sel = (t["decision.gamma"] == g) & (t["status"] == "ok")
+        o1, o2, o4 = (t[f"o{o}_first_correct_s"][sel] for o in (1, 2, 4))
+        lines.append(f"| {g} | {med(o1)} | {np.mean(o1 <= 3600):.2f} | {med(o2)} | {np.mean(o2 <= 4 * 3600):.2f} "
+                     f"| {med(o4)} | {np.mean(o4 <= 3600):.2f} |")
+    lines += ["", "Per object, end state at its final cell over the sensors that observed it: share of runs with "
+              "every observer correct / some observer decided wrong / neither (an observer still undecided, or "
+              "no observer):", "",
               "| gamma | O1 | O2 | O3 | O4 |", "|---|---|---|---|---|"]
     for i, g in enumerate(gammas):
-        lines.append(f"| {g} | " + " | ".join(f"{agg[f'o{o}_final_correct_mean'][i]:.2f}" for o in (1, 2, 3, 4)) + " |")
+        cells = []
+        for o in (1, 2, 3, 4):
+            ok, wrong = agg[f"o{o}_final_correct_mean"][i], agg[f"o{o}_final_wrong_mean"][i]
+            cells.append(f"{ok:.2f} / {wrong:.2f} / {abs(1 - ok - wrong):.2f}")
+        lines.append(f"| {g} | " + " | ".join(cells) + " |")
     (out / "sbss_gamma_table.md").write_text("\n".join(lines) + "\n")
     print("\n".join(lines))
     return 0

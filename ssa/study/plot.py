@@ -71,13 +71,13 @@ def plot_metric(agg: Table, metrics: str | Sequence[str], x: str | None, path: s
                  + (f"-{int(runs.max())}" if runs.max() != runs.min() else "") + f" runs per point, bars: {level_label}",
                  fontsize="medium")
     fig.tight_layout()
-    import tempfile
     from pathlib import Path
+
+    from ssa.study.table import temp_path
 
     path = Path(path)
     fmt = path.suffix[1:].lower() or "png"
-    with tempfile.NamedTemporaryFile(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp", delete=False) as fh:
-        tmp = Path(fh.name)
+    tmp = temp_path(path)
     try:
         fig.savefig(tmp, dpi=120, format=fmt)
         os.replace(tmp, path)

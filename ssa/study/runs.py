@@ -30,7 +30,7 @@ BASE_METRICS = (
     "geo_objects", "geo_final_correct", "geo_all_final_correct",
 )
 SENSOR_METRICS = ("missed", "false", "misclassified", "observations", "decided", "J")
-OBJECT_METRICS = ("first_view_s", "first_correct_s", "final_correct")
+OBJECT_METRICS = ("first_view_s", "first_correct_s", "final_correct", "final_wrong")
 #: columns of the long-format J(t) table, after the run key
 SERIES_COLUMNS = ("step", "t_s", "J_mean", "J_max", "observations", "errors")
 
@@ -99,7 +99,8 @@ def run_metrics(scenario, world, result) -> dict:
     misclassified are summed over sensors (each sensor's own map counts). Times are s
     from the epoch, NaN where it never happened. ``*_final_correct``: the object's final
     cell was observed by at least one sensor and every such sensor ends with the
-    correct decision there (``ssa.summary.object_statuses``).
+    correct decision there (``ssa.summary.object_statuses``); ``o<id>_final_wrong``: at
+    least one of them ends with a wrong decision there (neither: an observer is undecided).
     """
     from ssa.summary import object_statuses
 
@@ -119,6 +120,7 @@ def run_metrics(scenario, world, result) -> dict:
     statuses = object_statuses(world, result)
     final_ok = np.array([bool(s.final_observers) and len(s.final_correct) == len(s.final_observers)
                          for s in statuses], dtype=bool)
+    final_wrong = _final_wrong(world, result, statuses)
     fv = np.array([math.nan if s.first_view_s is None else s.first_view_s for s in statuses], dtype=float)
     fc = np.array([math.nan if s.first_correct_s is None else s.first_correct_s for s in statuses], dtype=float)
     geo = np.array([s.geo for s in statuses], dtype=bool)
@@ -136,8 +138,22 @@ def run_metrics(scenario, world, result) -> dict:
     for o in scenario.objects:
         k = index[o.id]
         row.update({f"o{o.id}_first_view_s": fv[k], f"o{o.id}_first_correct_s": fc[k],
-                    f"o{o.id}_final_correct": float(final_ok[k])})
+                    f"o{o.id}_final_correct": float(final_ok[k]), f"o{o.id}_final_wrong": float(final_wrong[k])})
     return {k: float(v) for k, v in row.items()}
+
+
+def _final_wrong(world, result, statuses) -> np.ndarray:
+    """(No,) bool: some sensor that observed the object's final cell ends with a *wrong*
+    standing decision there (an undecided observer is neither correct nor wrong)."""
+    out = np.zeros(len(statuses), dtype=bool)
+    row_of = {int(sid): i for i, sid in enumerate(result.sensor_ids)}
+    for k, s in enumerate(statuses):
+        if s.final_cell < 0:
+            continue
+        rows = [row_of[sid] for sid in s.final_observers]
+        out[k] = any(result.final_decided[i, s.final_cell] and result.final_decision[i, s.final_cell] != s.label
+                     for i in rows)
+    return out
 
 
 def series_samples(result, n: int) -> np.ndarray:

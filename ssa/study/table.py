@@ -12,7 +12,7 @@ import csv
 import io
 import math
 import os
-import tempfile
+import uuid
 from pathlib import Path
 from typing import Iterable, Mapping, Sequence
 
@@ -130,13 +130,12 @@ class Table:
         """Write Parquet (needs pyarrow; an ImportError says so)."""
         pa, pq = parquet_modules()
         tbl = pa.table({c: (a.tolist() if a.dtype == object else a) for c, a in self._cols.items()})
-        with tempfile.NamedTemporaryFile(dir=Path(path).parent, prefix=".tmp-", suffix=".parquet", delete=False) as fh:
-            tmp = fh.name
+        tmp = temp_path(path)
         try:
-            pq.write_table(tbl, tmp)
+            pq.write_table(tbl, str(tmp))
             os.replace(tmp, path)
         except BaseException:
-            Path(tmp).unlink(missing_ok=True)
+            tmp.unlink(missing_ok=True)
             raise
 
     def write(self, path: str | os.PathLike) -> None:
@@ -162,18 +161,23 @@ def parquet_modules():
     return pa, pq
 
 
-def write_atomic(path: str | os.PathLike, data: bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary file in the same directory (no half file)."""
+def temp_path(path: str | os.PathLike) -> Path:
+    """A fresh hidden name beside ``path`` for writing it atomically."""
     path = Path(path)
-    with tempfile.NamedTemporaryFile(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp", delete=False) as fh:
-        tmp = Path(fh.name)
-        try:
+    return path.parent / f".{path.name}.{uuid.uuid4().hex[:8]}.tmp"
+
+
+def write_atomic(path: str | os.PathLike, data: bytes) -> None:
+    """Write ``data`` to ``path`` through a temporary file in the same directory (no half
+    file; the usual permissions of a new file, umask applied)."""
+    tmp = temp_path(path)
+    try:
+        with open(tmp, "xb") as fh:
             fh.write(data)
-        except BaseException:
-            fh.close()
-            tmp.unlink(missing_ok=True)
-            raise
-    os.replace(tmp, path)
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
 
 
 def _py(x):
