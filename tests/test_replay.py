@@ -131,6 +131,8 @@ def test_iter_beliefs_matches_the_simulator_and_the_plain_scan(small, rec):
     assert sorted(got) == list(range(20, 61))
     for k, m in got.items():
         np.testing.assert_array_equal(m, small.maps[k])
+    with pytest.raises(InputError, match="before start"):
+        rec.iter_beliefs(start=10, stop=5)
     # ssa.recording's linear scan (no index) agrees too
     np.testing.assert_array_equal(rec.belief(2, 99), rebuild_belief(small.path, 2, 99))
 

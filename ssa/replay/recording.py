@@ -516,6 +516,8 @@ class Recording:
         self._need_steps()
         p0 = self._step_pos(start) if start is not None else 0
         p1 = self._step_pos(stop) if stop is not None else self.n_steps - 1
+        if p1 < p0:
+            raise InputError(f"stop: {stop!r} is before start {start!r}; expected start <= stop")
         return self._iter_beliefs(rows, p0, p1)
 
     def _iter_beliefs(self, rows, p0, p1):
