@@ -187,7 +187,8 @@ _ops = st.lists(st.tuples(st.sampled_from(["flip", "delete", "insert", "truncate
 def _check_mutant(tiny: Path, ops, tmp: Path) -> None:
     path = tmp / "mutant.mcap"
     path.write_bytes(_mutate(tiny.read_bytes(), ops))
-    for argv in (["replay", str(path)], ["replay", str(path), "--cell", "9", "--metrics-csv", str(tmp / "m.csv")]):
+    for argv in (["replay", str(path)], ["replay", str(path), "--check"],
+                 ["replay", str(path), "--cell", "9", "--metrics-csv", str(tmp / "m.csv")]):
         code, _out, err = _run(argv)
         assert code in (0, 2), (ops, code, err)
         assert "Traceback" not in err
