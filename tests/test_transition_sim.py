@@ -21,7 +21,7 @@ from ssa.recording import Recorder, read_metadata
 from ssa.scenario import ScenarioError, load_scenario, parse_scenario, scenario_with
 from ssa.scenario.model import ADVECTION_DEFAULTS
 from ssa.simulation import Simulation, simulate, truth_of_cells
-from ssa.transition import DEFAULT_E_MAX, DEFAULT_PERSISTENCE, KeplerianAdvection, make_transition
+from ssa.transition import DEFAULT_E_MAX, DEFAULT_PERSISTENCE, KeplerianAdvection
 from ssa.world import SensorSet, World
 
 DATA = Path(__file__).parent / "data"

@@ -1,7 +1,7 @@
 """Identity vs keplerian-advection belief transitions on leo-meo-mix and sbss-paper (issue 7).
 
 Rebuilds everything in this folder: ``python3 docs/studies/transition/study.py [--runs 20]``
-(about 10 minutes on the project's 2-core machine). Writes ``results.json`` (per-run
+(about 8 minutes on the project's shared 2-core machine). Writes ``results.json`` (per-run
 totals and the summary quoted in ``docs/transition.md``), ``series.npz`` (per-step
 means) and the figures ``*.png``.
 
@@ -39,7 +39,7 @@ from pathlib import Path
 import numpy as np
 
 from orbits.constants import R_GEO
-from ssa.build import build_world, population_rng
+from ssa.build import build_world
 from ssa.scenario import load_scenario, scenario_with
 from ssa.simulation import Simulation, truth_of_cells
 
