@@ -88,14 +88,31 @@ def run(quick: bool) -> list[Result]:
     from ssa.study import run_tasks
 
     run_tasks(abs, [1], Engine.process(1))  # start the fork server (once per process) before timing
-    res = {}
-    for name, eng in (("1", Engine.process(1)), ("2", Engine.process(2)), ("dask2", Engine.dask_local(2)),
-                      ("serial", Engine.serial())):
-        if name == "dask2":
-            try:
-                import distributed  # noqa: F401
-            except ImportError:
-                continue
+    each = max(2, runs // 4)
+    duration = base.simulation.duration
+    # Interleaved repetitions, best of each: other engineers' jobs come and go on the 2
+    # cores, and the best figure is the one least disturbed by them.
+    reps = 1 if quick else 3
+    best: dict[str, object] = {}
+    t_plain1 = t_plain2 = float("inf")
+    for _ in range(reps):
+        for name, eng in (("1", Engine.process(1)), ("2", Engine.process(2))):
+            r = run_plan(plan, eng)
+            assert r.n_failed == 0, r.failed.rows()
+            if name not in best or r.report.wall_s < best[name].report.wall_s:
+                best[name] = r
+        t_plain1 = min(t_plain1, _plain_processes(1, 2 * each, duration))
+        t_plain2 = min(t_plain2, _plain_processes(2, each, duration))
+    machine = t_plain1 / t_plain2
+    res = dict(best)
+    extra = [("serial", Engine.serial())]
+    try:
+        import distributed  # noqa: F401
+
+        extra.insert(0, ("dask2", Engine.dask_local(2)))
+    except ImportError:
+        pass
+    for name, eng in extra:
         r = run_plan(plan, eng)
         assert r.n_failed == 0, r.failed.rows()
         res[name] = r
@@ -109,17 +126,12 @@ def run(quick: bool) -> list[Result]:
     t_direct = time.perf_counter() - t0
 
     ov1, ov2 = res["1"].overhead(), res["2"].overhead()
-    # what two plain processes get on this machine now (other engineers' jobs included)
-    each = max(2, runs // 4)
-    t_plain1 = _plain_processes(1, 2 * each, base.simulation.duration)
-    t_plain2 = _plain_processes(2, each, base.simulation.duration)
-    machine = t_plain1 / t_plain2
     out = [
         Result(f"study: sbss-paper {runs} runs x {steps} steps, 2 workers (pool, whole study)", ov2["wall_s"], "s",
                baseline=ov1["wall_s"], baseline_name="same study on 1 worker",
                goal=f">= {SPEEDUP_GOAL}x", met=ov1["wall_s"] / ov2["wall_s"] >= SPEEDUP_GOAL,
-               note=f"start-up to first task: {ov2['first_start_s']:.1f} s (2 workers), "
-                    f"{ov1['first_start_s']:.1f} s (1 worker); {note}"),
+               note=f"best of {reps} interleaved; start-up to first task: {ov2['first_start_s']:.1f} s "
+                    f"(2 workers), {ov1['first_start_s']:.1f} s (1 worker); {note}"),
         Result("study: 2 workers, steady state (first task start to last end)", ov2["span_s"], "s",
                baseline=ov1["span_s"], baseline_name="1 worker, steady state",
                goal=f">= {SPEEDUP_GOAL}x", met=ov1["span_s"] / ov2["span_s"] >= SPEEDUP_GOAL,

@@ -26,7 +26,7 @@ def register(sub: argparse._SubParsersAction) -> None:
         "montecarlo",
         help="Monte Carlo runs and parameter sweeps of a scenario",
         description="Run a scenario R times per sweep point (seeds from one master seed), on a local process "
-        "pool (default: all cores), a Dask cluster or in this process; print per-point means with 95%% "
+        "pool (default: all cores), a Dask cluster or in this process; print per-point means with 95% "
         "intervals and write the per-run table. See docs/montecarlo.md.",
         epilog="Exit status: 0 ok; 2 bad input (nothing run or written); 3 some runs failed (the study "
         "finished the rest; failed rows carry status=failed, the seed and the error); 130 interrupted.",
