@@ -18,7 +18,6 @@ from typing import Iterable, Mapping, Sequence
 
 import numpy as np
 
-from ssa.errors import InputError
 
 
 def _column(values: Sequence) -> np.ndarray:
