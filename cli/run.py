@@ -68,6 +68,7 @@ def _output_path(args, scenario) -> Path | None:
 
 
 def run(args) -> int:
+    from ssa import record_world
     from ssa.build import build_world
     from ssa.scenario import load_scenario
     from ssa.simulation import simulate
@@ -92,16 +93,7 @@ def run(args) -> int:
         if path is None:
             result = simulate(world, progress=progress, should_stop=stop)
         else:
-            from ssa.recording import Recorder
-
-            recorder = Recorder(path, run_info, flush_seconds=world.flush_seconds)
-            try:
-                result = simulate(world, record=recorder, progress=progress, should_stop=stop)
-            except BaseException:
-                recorder.close(interrupted=True)
-                raise
-            recorder.close(interrupted=result.interrupted, outcomes=result.outcomes,
-                           summary=result_summary_dict(result))
+            result = record_world(world, run_info, path, progress=progress, should_stop=stop)
     finally:
         for sig, h in old.items():
             signal.signal(sig, h)
@@ -115,23 +107,3 @@ def run(args) -> int:
               + (f"; recording kept at {path}" if path else ""), file=sys.stderr)
         return 130
     return 0
-
-
-def result_summary_dict(result) -> dict:
-    """Small JSON-able summary stored with the recording."""
-    m = result.metrics
-    return {
-        "steps": int(result.n_steps),
-        "wall_time_s": round(float(result.wall_time_s), 3),
-        "sensors": {
-            str(int(sid)): {
-                "n_obs_total": int(m["n_obs_total"][-1, i]) if result.n_steps else 0,
-                "J_final": float(m["J"][-1, i]) if result.n_steps else None,
-                "n_decided": int(m["n_decided"][-1, i]) if result.n_steps else 0,
-                "missed": int(m["missed"][-1, i]) if result.n_steps else 0,
-                "false": int(m["false"][-1, i]) if result.n_steps else 0,
-                "misclassified": int(m["misclassified"][-1, i]) if result.n_steps else 0,
-            }
-            for i, sid in enumerate(result.sensor_ids)
-        },
-    }

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 __version__ = "0.1.0"
 
-__all__ = ["__version__", "load_scenario", "simulate"]
+__all__ = ["__version__", "load_scenario", "simulate", "record_world"]
 
 
 def load_scenario(path_or_name):
@@ -49,11 +49,24 @@ def simulate(scenario, *, record=None, progress: bool = False, should_stop=None)
     world, run = build_world(scenario, command_line="ssa.simulate()")
     if record is None or isinstance(record, Recorder):
         return _simulate(world, record=record, progress=progress, should_stop=should_stop)
-    recorder = Recorder(record, run, flush_seconds=world.flush_seconds)
+    return record_world(world, run, record, progress=progress, should_stop=should_stop)
+
+
+def record_world(world, run, path, *, progress: bool = False, should_stop=None):
+    """Simulate ``world`` into a new recording at ``path`` (``run``: its RunInfo from ``ssa.build``).
+
+    The file is written under a temporary name and renamed when closed; a run stopped by
+    ``should_stop`` is closed as interrupted, one that raises is closed as failed.
+    """
+    from ssa.recording import Recorder
+    from ssa.simulation import simulate as _simulate
+    from ssa.summary import summary_dict
+
+    recorder = Recorder(path, run, flush_seconds=world.flush_seconds)
     try:
         result = _simulate(world, record=recorder, progress=progress, should_stop=should_stop)
     except BaseException:
         recorder.close(interrupted=True)
         raise
-    recorder.close(interrupted=result.interrupted, outcomes=result.outcomes)
+    recorder.close(interrupted=result.interrupted, outcomes=result.outcomes, summary=summary_dict(result))
     return result

@@ -791,6 +791,21 @@ class GridStudyResult:
         return out.getvalue()
 
 
+def study_setup(*, size, prior, gamma, steps, max_obs, revisit, likelihood, policies):
+    """Validated (GridStudyConfig, policy specs) shared by the direct and the engine-run study."""
+    config = GridStudyConfig(
+        size=size, prior=tuple(prior), gamma=gamma, steps=steps, max_obs=max_obs, revisit=revisit,
+        likelihood=np.array(SEED_TERNARY_LIKELIHOOD if likelihood is None else likelihood),
+    )
+    specs = [parse_policy(p) for p in policies]
+    if not specs:
+        raise ValueError("policies must name at least one policy")
+    names = [sp.name for sp in specs]
+    if len(set(names)) != len(names):
+        raise ValueError(f"policies must be distinct; got {names}")
+    return config, specs
+
+
 def run_grid_study(
     runs: int = 100,
     seed=0,
@@ -813,16 +828,9 @@ def run_grid_study(
     import time
 
     runs = _check_pos_int("runs", runs)
-    config = GridStudyConfig(
-        size=size, prior=tuple(prior), gamma=gamma, steps=steps, max_obs=max_obs, revisit=revisit,
-        likelihood=np.array(SEED_TERNARY_LIKELIHOOD if likelihood is None else likelihood),
-    )
-    specs = [parse_policy(p) for p in policies]
-    if not specs:
-        raise ValueError("policies must name at least one policy")
-    names = [s.name for s in specs]
-    if len(set(names)) != len(names):
-        raise ValueError(f"policies must be distinct; got {names}")
+    config, specs = study_setup(size=size, prior=prior, gamma=gamma, steps=steps, max_obs=max_obs,
+                                revisit=revisit, likelihood=likelihood, policies=policies)
+    names = [sp.name for sp in specs]
     t0 = time.perf_counter()
     worlds = make_worlds(runs, seed, config, max(s.n_steps(config) for s in specs))
     outcomes = {s.name: simulate_policy(worlds, s, config) for s in specs}

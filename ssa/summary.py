@@ -107,3 +107,23 @@ def format_summary(world, result) -> str:
         lines.append(f"cells shared by several objects: up to {int(result.shared_cells.max())} at a step "
                      f"({int((result.shared_cells > 0).sum())} steps); the lowest object id sets the cell's state")
     return "\n".join(lines)
+
+
+def summary_dict(result) -> dict:
+    """Small JSON-able summary stored with the recording."""
+    m = result.metrics
+    return {
+        "steps": int(result.n_steps),
+        "wall_time_s": round(float(result.wall_time_s), 3),
+        "sensors": {
+            str(int(sid)): {
+                "n_obs_total": int(m["n_obs_total"][-1, i]) if result.n_steps else 0,
+                "J_final": float(m["J"][-1, i]) if result.n_steps else None,
+                "n_decided": int(m["n_decided"][-1, i]) if result.n_steps else 0,
+                "missed": int(m["missed"][-1, i]) if result.n_steps else 0,
+                "false": int(m["false"][-1, i]) if result.n_steps else 0,
+                "misclassified": int(m["misclassified"][-1, i]) if result.n_steps else 0,
+            }
+            for i, sid in enumerate(result.sensor_ids)
+        },
+    }

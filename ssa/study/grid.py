@@ -17,7 +17,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from sensors.likelihood import SEED_TERNARY_LIKELIHOOD
 from ssa.gridstudy import (
     DEFAULT_POLICIES,
     SEED_PRIOR,
@@ -28,6 +27,7 @@ from ssa.gridstudy import (
     make_worlds,
     parse_policy,
     simulate_policy,
+    study_setup,
 )
 from ssa.study.engine import Engine, run_tasks
 
@@ -79,16 +79,9 @@ def run_grid_study_engine(runs: int = 100, seed=0, *, chunk_runs: int = 10, engi
         raise ValueError(f"runs must be a positive integer; got {runs!r}")
     if isinstance(chunk_runs, bool) or not isinstance(chunk_runs, int) or chunk_runs < 1:
         raise ValueError(f"chunk_runs must be a positive integer; got {chunk_runs!r}")
-    config = GridStudyConfig(
-        size=size, prior=tuple(prior), gamma=gamma, steps=steps, max_obs=max_obs, revisit=revisit,
-        likelihood=np.array(SEED_TERNARY_LIKELIHOOD if likelihood is None else likelihood),
-    )
-    specs = [parse_policy(p) for p in policies]
-    if not specs:
-        raise ValueError("policies must name at least one policy")
-    names = tuple(s.name for s in specs)
-    if len(set(names)) != len(names):
-        raise ValueError(f"policies must be distinct; got {list(names)}")
+    config, specs = study_setup(size=size, prior=prior, gamma=gamma, steps=steps, max_obs=max_obs,
+                                revisit=revisit, likelihood=likelihood, policies=policies)
+    names = tuple(sp.name for sp in specs)
     t0 = time.perf_counter()
     chunks = [GridChunk(lo, min(lo + chunk_runs, runs), seed, names, config) for lo in range(0, runs, chunk_runs)]
     outcomes, _ = run_tasks(run_grid_chunk, chunks, engine, warm=(_warm_grid, (config, names)), progress=progress,
