@@ -115,6 +115,7 @@ def _scale(steps: int) -> float:
 def run(quick: bool) -> list[Result]:
     out = []
     _run_sbss(60.0, False, duration=3600.0)  # warm-up: numba caches, imports
+    _run_sbss(60.0, True, duration=3600.0)  # and the recorder (protobuf classes, mcap, zstd)
     for step in (60.0,) if quick else (60.0, 10.0):
         plain, n = _run_sbss(step, False)
         rec, _ = _run_sbss(step, True)
