@@ -117,8 +117,13 @@ def run(quick: bool) -> list[Result]:
     _run_sbss(60.0, False, duration=3600.0)  # warm-up: numba caches, imports
     _run_sbss(60.0, True, duration=3600.0)  # and the recorder (protobuf classes, mcap, zstd)
     for step in (60.0,) if quick else (60.0, 10.0):
-        plain, n = _run_sbss(step, False)
-        rec, _ = _run_sbss(step, True)
+        # interleaved, best of a few rounds: single runs swing by +-30 % on a shared machine
+        rounds = 3 if step == 60.0 else 1
+        plain = rec = float("inf")
+        for _ in range(rounds):
+            p, n = _run_sbss(step, False)
+            r, _ = _run_sbss(step, True)
+            plain, rec = min(plain, p), min(rec, r)
         out.append(Result(f"sbss-paper {step:g} s steps ({n} steps), unrecorded", plain, "s",
                           goal="<= 60 s" if step == 10.0 else "", met=(plain <= 60.0) if step == 10.0 else None,
                           note=f"{plain / n * 1e3:.3f} ms/step"))
