@@ -5,7 +5,8 @@ One step, at t_k = k * step_s:
 1. propagate objects and space sensors (inertial), ground sensors turn with the Earth;
 2. Earth angle theta_E(t); Earth-fixed positions; the cell of every object;
 3. the true state of every cell (class of the object inside; shared cells: see
-   :func:`truth_of_cells`);
+   :func:`truth_of_cells`); then, after the first step and only with a non-identity
+   transition model, every belief map is predicted forward (``World.transition_model``);
 4. each sensor's field of regard (cell centroids, ``sensors.geometry``);
 5. each sensor's policy decides, per cell in its field of regard, whether to observe,
    from its own belief, with c_obs = gamma * J_i (J before this step's update);
@@ -31,6 +32,7 @@ from typing import Callable
 
 import numpy as np
 
+from orbits.constants import OMEGA_EARTH
 from orbits.earth import inertial_to_fixed
 from sensors.geometry import in_field_of_regard, link_graph
 from sensors.observe import sample_observations
@@ -156,22 +158,15 @@ class Simulation:
         _, group_of = np.unique(lik, axis=0, return_inverse=True)
         self._lik_groups = [np.flatnonzero(group_of.reshape(-1) == g) for g in range(group_of.max() + 1)]
         occ = world.sensors.occulting_radius
-        self._occlusion_groups = [
-            (np.flatnonzero(np.isnan(occ)), None),
-            *[(np.flatnonzero(occ == r), float(r)) for r in np.unique(occ[~np.isnan(occ)])],
-        ]
+        self._occulting = np.where(np.isnan(occ), 0.0, occ)  # 0: no occlusion for that sensor
 
     # -- pieces of a step -------------------------------------------------------------
 
     def fields_of_regard(self, sensor_fixed: np.ndarray) -> np.ndarray:
         """(S, N) bool: which cell centroids each sensor can see."""
         s = self.world.sensors
-        out = np.zeros((self.S, self.N), dtype=bool)
-        for rows, radius in self._occlusion_groups:
-            if len(rows):
-                out[rows] = in_field_of_regard(sensor_fixed[rows], self.centroids, s.max_range[rows],
-                                               s.max_half_angle[rows], occulting_radius=radius)
-        return out
+        return in_field_of_regard(sensor_fixed, self.centroids, s.max_range, s.max_half_angle,
+                                  occulting_radius=self._occulting)
 
     def J(self) -> np.ndarray:
         """Uncertainty cost (5.17) per sensor (S,), cells counted (SEED-GUIDE note 3)."""
@@ -206,7 +201,7 @@ class Simulation:
         w = self.world
         S, N, K = self.S, self.N, self.K
         t = self.k * w.step_s
-        theta = w.theta0 + _omega() * t
+        theta = w.theta0 + OMEGA_EARTH * t
 
         # 1-3. propagate, Earth-fixed cells, truth
         r_o, v_o = w.object_states(t)
@@ -248,7 +243,7 @@ class Simulation:
         n_obs_step = np.array([len(c) for c in obs_cells], dtype=np.int64)
         self.n_obs_total += n_obs_step
 
-        # 7. links (symmetric, self excluded)
+        # 7. links (symmetric; the diagonal says each sensor hears itself)
         s_ = w.sensors
         links = link_graph(sen_fixed, s_.comm_range, s_.comm_half_angle,
                            occulting_radius=s_.link_occulting_radius) if S > 1 else np.zeros((1, 1), bool)
@@ -357,12 +352,6 @@ class Simulation:
                 first_correct_sensor=None if self.first_correct_sensor[i] < 0 else int(self.first_correct_sensor[i]),
             ))
         return out
-
-
-def _omega() -> float:
-    from orbits.constants import OMEGA_EARTH
-
-    return OMEGA_EARTH
 
 
 def simulate(world: World, *, record=None, progress: bool = False,

@@ -239,3 +239,20 @@ def test_facade_load_and_simulate_to_a_recording(tmp_path):
     assert res.n_steps == scenario.simulation.n_steps
     again = ssa.simulate(DATA / "scenario_small.toml")
     np.testing.assert_array_equal(res.metrics["n_obs_total"], again.metrics["n_obs_total"])
+
+
+def test_occlusion_off_sees_behind_the_earth():
+    """A sensor with occlusion off (NaN radius) sees a superset of its occluded field of regard."""
+    world, _ = small_world()
+    far = dataclasses.replace(world.sensors, max_range=np.full(len(world.sensors), 1e6))  # range never limits
+    world = dataclasses.replace(world, sensors=far)
+    sensors_off = dataclasses.replace(far, occulting_radius=np.full(len(world.sensors), np.nan))
+    on = Simulation(world)
+    off = Simulation(dataclasses.replace(world, sensors=sensors_off))
+    r_s, _ = world.sensors.positions(0.0, world.theta0)
+    from orbits.earth import inertial_to_fixed
+
+    fixed = inertial_to_fixed(r_s, world.theta0)
+    fov_on, fov_off = on.fields_of_regard(fixed), off.fields_of_regard(fixed)
+    assert (fov_on <= fov_off).all()
+    assert (fov_off & ~fov_on).any()  # the space sensor sees cells behind the Earth only without occlusion
