@@ -308,7 +308,8 @@ class Recorder:
              .SerializeToString(deterministic=True)),
             ("/ssa/belief", _Belief(step=step, t_s=t_s, keyframe=keyframe, n_states=K, sensors=[
                 _SensorBelief(id=ids[i], changed_cells=_i4(ss.changed_cells),
-                              changed_probabilities=_f8(ss.changed_probs))
+                              changed_probabilities=_f8(ss.changed_probs),
+                              probabilities=_f8(np.asarray(rec.beliefs)[i]) if keyframe else b"")
                 for i, ss in enumerate(rec.sensors)]).SerializeToString(deterministic=True)),
         ]
         if keyframe:

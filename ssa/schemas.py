@@ -112,11 +112,13 @@ SPEC: dict[str, list[tuple[str, str, str]]] = {
         ("id", "int32", "sensor id"),
         ("changed_cells", "bytes", "int32 (M,): cells whose belief changed at this step (own and fused looks)"),
         ("changed_probabilities", "bytes", "float64 (M, K) row-major: their probabilities after this step"),
+        ("probabilities", "bytes", "float64 (N, K) row-major: on keyframe steps the full map after this step "
+         "(as on /ssa/belief_keyframe), else empty"),
     ],
     "Belief": [
         ("step", "uint32", "step index"),
         ("t_s", "double", "simulation time [s]"),
-        ("keyframe", "bool", "true if /ssa/belief_keyframe holds the full maps of this step"),
+        ("keyframe", "bool", "true on keyframe steps: the full maps are in sensors[].probabilities and on /ssa/belief_keyframe"),
         ("n_states", "uint32", "K"),
         ("sensors", "repeated SensorBelief", "every sensor's changes"),
     ],

@@ -256,3 +256,24 @@ def test_occlusion_off_sees_behind_the_earth():
     fov_on, fov_off = on.fields_of_regard(fixed), off.fields_of_regard(fixed)
     assert (fov_on <= fov_off).all()
     assert (fov_off & ~fov_on).any()  # the space sensor sees cells behind the Earth only without occlusion
+
+
+def test_belief_topic_alone_rebuilds_any_step(tmp_path):
+    """/ssa/belief carries full maps on keyframe steps and deltas otherwise: plain reader only."""
+    world, run = small_world()
+    path, res = _record(tmp_path, "a.mcap", world, run)
+    maps = {}
+    with open(path, "rb") as fh:
+        reader = make_reader(fh, decoder_factories=[DecoderFactory()])
+        for _, channel, _, msg in reader.iter_decoded_messages(topics=["/ssa/belief"]):
+            K = msg.n_states
+            for sb in msg.sensors:
+                if msg.keyframe:
+                    assert len(sb.probabilities) == world.grid.n_cells * K * 8
+                    maps[sb.id] = np.frombuffer(sb.probabilities, "<f8").reshape(-1, K).copy()
+                else:
+                    assert sb.probabilities == b""
+                    cells = np.frombuffer(sb.changed_cells, "<i4")
+                    maps[sb.id][cells] = np.frombuffer(sb.changed_probabilities, "<f8").reshape(-1, K)
+    for i, sid in enumerate(world.sensors.ids):
+        np.testing.assert_array_equal(maps[int(sid)], res.final_probabilities[i])
