@@ -159,6 +159,7 @@ class Simulation:
         self._lik_groups = [np.flatnonzero(group_of.reshape(-1) == g) for g in range(group_of.max() + 1)]
         occ = world.sensors.occulting_radius
         self._occulting = np.where(np.isnan(occ), 0.0, occ)  # 0: no occlusion for that sensor
+        self._upper = np.triu(np.ones((S, S), dtype=bool), 1)  # each linked pair once, first < second
 
     # -- pieces of a step -------------------------------------------------------------
 
@@ -305,16 +306,19 @@ class Simulation:
         touched_s = touched // N
         bounds = np.searchsorted(touched_s, np.arange(S + 1))
         probs_touched = probabilities(self.logp[touched]) if len(touched) else np.empty((0, K))
+        dec_flat = np.flatnonzero(self.decided)  # sorted: sensor-major
+        dec_bounds = np.searchsorted(dec_flat, np.arange(S + 1) * N)
+        dec_all = self.decision.reshape(-1)[dec_flat]
         sensors = []
         for s in range(S):
             lo, hi = bounds[s], bounds[s + 1]
-            dec_cells = np.flatnonzero(self.decided[s])
+            dlo, dhi = dec_bounds[s], dec_bounds[s + 1]
             sensors.append(SensorStep(
                 field_of_regard=fov_cells[s], observed=obs_cells[s], values=obs_values[s],
                 changed_cells=touched[lo:hi] - s * N, changed_probs=probs_touched[lo:hi],
-                decided_cells=dec_cells, decisions=self.decision[s, dec_cells],
+                decided_cells=dec_flat[dlo:dhi] - s * N, decisions=dec_all[dlo:dhi],
             ))
-        iu, ju = np.nonzero(np.triu(links, 1))
+        iu, ju = np.nonzero(links & self._upper)
         ids = w.sensors.ids
         return StepRecord(
             step=self.k - 1, t_s=t, earth_angle_rad=float(theta),
