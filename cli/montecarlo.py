@@ -10,11 +10,11 @@ from __future__ import annotations
 
 import argparse
 import math
-import os
 import sys
 from pathlib import Path
 
 from ssa.errors import InputError
+from ssa.paths import check_output_file
 
 EXIT_RUNS_FAILED = 3
 DEFAULT_METRICS = ("missed", "false", "misclassified", "observations")
@@ -64,16 +64,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 def _out_path(flag: str, value: str | None, suffixes: tuple[str, ...]) -> Path | None:
     if value is None:
         return None
-    path = Path(value)
-    if path.suffix.lower() not in suffixes:
-        raise InputError(f"{flag}: {value!r}: expected a file name ending in {' or '.join(suffixes)}")
-    if path.is_dir():
-        raise InputError(f"{flag}: {value!r} is a directory; expected a file name")
-    parent = path.parent if str(path.parent) else Path(".")
-    if not parent.is_dir():
-        raise InputError(f"{flag}: {value!r}: directory {str(parent)!r} does not exist")
-    if not os.access(parent, os.W_OK):
-        raise InputError(f"{flag}: {value!r}: directory {str(parent)!r} is not writable")
+    path = check_output_file(value, flag, suffixes=suffixes)
     if path.suffix.lower() == ".parquet":
         from ssa.study.table import parquet_modules
 

@@ -3,11 +3,11 @@
 from __future__ import annotations
 
 import argparse
-import sys
-import warnings
 from pathlib import Path
 
+from cli._common import open_recording_warned
 from ssa.errors import InputError
+from ssa.paths import check_output_file
 
 FIGURES = ("architecture", "cell", "map", "errors", "metrics")
 _FLAGS = {"step": "--step", "cell": "--cell", "sensor": "--sensor", "sensor_id": "--sensor", "states": "--state",
@@ -70,11 +70,7 @@ def run(args) -> int:
         raise InputError("--frames: only for an animated map (-o OUT.gif or OUT.mp4)")
     if args.frames is not None and args.frames < 1:
         raise InputError(f"--frames: {args.frames}; expected >= 1")
-    parent = out.parent if str(out.parent) else Path(".")
-    if not parent.is_dir():
-        raise InputError(f"--output: {str(out)!r}: directory {str(parent)!r} does not exist")
-    if out.is_dir():
-        raise InputError(f"--output: {str(out)!r} is a directory; expected a file name")
+    check_output_file(out, "--output", writable=False)
     if args.figure == "cell" and args.cell is None:
         raise InputError("--cell: required for --figure cell")
     if args.dpi < 10 or args.dpi > 1200:
@@ -86,13 +82,7 @@ def run(args) -> int:
     if unused:
         raise InputError(f"{unused[0]}: does not apply to --figure {args.figure}")
 
-    from ssa.replay import RecordingWarning, open_recording
-
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", RecordingWarning)
-        rec = open_recording(args.recording)
-    for w in caught:
-        print(f"ssa-sim: warning: {w.message}", file=sys.stderr)
+    rec = open_recording_warned(args.recording)
     if animate:
         return _animate(rec, args, out)
     kw = {}

@@ -3,12 +3,10 @@
 from __future__ import annotations
 
 import argparse
-import os
-import sys
-import warnings
-from pathlib import Path
 
+from cli._common import open_recording_warned
 from ssa.errors import InputError
+from ssa.paths import check_output_file
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -46,32 +44,17 @@ def _check_options(args) -> None:
 
 def _output(path: str | None, option: str) -> None:
     """Check a CSV output path before any work is done."""
-    if path is None:
-        return
-    p = Path(path)
-    if p.is_dir():
-        raise InputError(f"{option}: {path!r} is a directory; expected a file name")
-    parent = p.parent if str(p.parent) else Path(".")
-    if not parent.is_dir():
-        raise InputError(f"{option}: {path!r}: directory {str(parent)!r} does not exist")
-    if not os.access(parent, os.W_OK):
-        raise InputError(f"{option}: {path!r}: directory {str(parent)!r} is not writable")
+    if path is not None:
+        check_output_file(path, option)
 
 
 def run(args) -> int:
-    from ssa.replay import RecordingWarning, format_cell_series, format_summary, open_recording
+    from ssa.replay import format_cell_series, format_summary
 
     _check_options(args)
     _output(args.csv, "--csv")
     _output(args.metrics_csv, "--metrics-csv")
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", RecordingWarning)
-        rec = open_recording(args.file)
-    for w in caught:
-        if issubclass(w.category, RecordingWarning):
-            print(f"ssa-sim: warning: {w.message}", file=sys.stderr)
-        else:
-            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+    rec = open_recording_warned(args.file)
     with rec:
         if args.check:
             n = rec.verify()

@@ -3,10 +3,9 @@
 from __future__ import annotations
 
 import argparse
-import sys
-import warnings
 from pathlib import Path
 
+from cli._common import open_recording_warned
 from ssa.errors import InputError
 
 
@@ -27,7 +26,6 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args) -> int:
-    from ssa.replay import RecordingWarning, open_recording
     from ssa.report import write_report
 
     out = Path(args.output) if args.output else Path(f"{Path(args.recording).stem}-report")
@@ -38,11 +36,7 @@ def run(args) -> int:
         raise InputError(f"--output: {str(out)!r}: directory {str(parent)!r} does not exist")
     if args.dpi < 10 or args.dpi > 600:
         raise InputError(f"--dpi: {args.dpi}; expected 10..600")
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", RecordingWarning)
-        rec = open_recording(args.recording)
-    for w in caught:
-        print(f"ssa-sim: warning: {w.message}", file=sys.stderr)
+    rec = open_recording_warned(args.recording)
     path = write_report(rec, out, dpi=args.dpi)
     if not args.quiet:
         print(f"report: {path}")

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import os
 import shlex
 import signal
 import sys
@@ -12,6 +11,7 @@ import warnings
 from pathlib import Path
 
 from ssa.errors import InputError
+from ssa.paths import check_output_file
 
 DEFAULT_SCENARIO = "sbss-paper"
 
@@ -54,17 +54,9 @@ def _output_path(args, scenario) -> Path | None:
         if args.output:
             raise InputError("--output: cannot be combined with --no-record")
         return None
-    path = Path(args.output) if args.output else Path(f"{scenario.name}.mcap")
-    if path.suffix != ".mcap":
-        raise InputError(f"--output: {str(path)!r}: expected a file name ending in .mcap")
-    parent = path.parent if str(path.parent) else Path(".")
-    if not parent.is_dir():
-        raise InputError(f"--output: {str(path)!r}: directory {str(parent)!r} does not exist")
-    if not os.access(parent, os.W_OK):
-        raise InputError(f"--output: {str(path)!r}: directory {str(parent)!r} is not writable")
-    if path.is_dir():
-        raise InputError(f"--output: {str(path)!r} is a directory; expected a file name")
-    return path
+    if args.output and Path(args.output).suffix != ".mcap":  # case-sensitive, as recordings are named
+        raise InputError(f"--output: {str(Path(args.output))!r}: expected a file name ending in .mcap")
+    return check_output_file(Path(args.output) if args.output else Path(f"{scenario.name}.mcap"), "--output")
 
 
 def run(args) -> int:

@@ -12,6 +12,7 @@ import sys
 from pathlib import Path
 
 from ssa.errors import InputError
+from ssa.paths import check_output_file
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -53,13 +54,7 @@ def register(sub: argparse._SubParsersAction) -> None:
 def _check_out(flag: str, value: str | None) -> Path | None:
     if value is None:
         return None
-    path = Path(value)
-    parent = path.parent if str(path.parent) else Path(".")
-    if path.is_dir():
-        raise InputError(f"{flag}: {value!r} is a directory; expected a file name")
-    if not parent.is_dir():
-        raise InputError(f"{flag}: {value!r}: directory {str(parent)!r} does not exist")
-    return path
+    return check_output_file(value, flag, writable=False)
 
 
 def _policies(args) -> list[str]:

@@ -35,6 +35,7 @@ import numpy as np
 
 from orbits.constants import R_EARTH, R_GEO
 from ssa.errors import InputError
+from ssa.paths import check_output_file
 
 __all__ = [
     "export_foxglove", "ExportResult", "TOPIC_TF", "TOPIC_SCENE", "TOPIC_STATIC", "TOPIC_FOR_PREFIX",
@@ -362,11 +363,7 @@ def _check_paths(in_path, out_path) -> tuple[Path, Path]:
         raise InputError(f"output: {str(dst)!r}: expected a file name ending in .mcap")
     if dst.exists() and dst.resolve() == src.resolve():
         raise InputError(f"output: {str(dst)!r} is the input file; expected another path")
-    parent = dst.parent if str(dst.parent) else Path(".")
-    if not parent.is_dir():
-        raise InputError(f"output: {str(dst)!r}: directory {str(parent)!r} does not exist")
-    if dst.is_dir():
-        raise InputError(f"output: {str(dst)!r} is a directory; expected a file name")
+    check_output_file(dst, "output", writable=False)
     return src, dst
 
 

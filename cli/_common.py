@@ -1,0 +1,22 @@
+"""Pieces shared by the subcommand modules."""
+
+from __future__ import annotations
+
+import sys
+import warnings
+
+
+def open_recording_warned(path):
+    """``ssa.replay.open_recording(path)``, its RecordingWarnings (a truncated file) shown as
+    ``ssa-sim: warning:`` lines on stderr; other warnings passed on unchanged."""
+    from ssa.replay import RecordingWarning, open_recording
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", RecordingWarning)
+        rec = open_recording(path)
+    for w in caught:
+        if issubclass(w.category, RecordingWarning):
+            print(f"ssa-sim: warning: {w.message}", file=sys.stderr)
+        else:
+            warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+    return rec

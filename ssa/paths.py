@@ -1,0 +1,30 @@
+"""Checks of user-given output paths, done before any work so bad input leaves no file."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from ssa.errors import InputError
+
+
+def check_output_file(path: str | os.PathLike, flag: str, *, suffixes: tuple[str, ...] = (),
+                      writable: bool = True) -> Path:
+    """``path`` as a Path, or InputError naming ``flag`` if it cannot be written as a file.
+
+    Refused: a suffix not in ``suffixes`` (lower-cased; any suffix when empty), an existing
+    directory, a parent directory that does not exist, and (``writable``) one that is not
+    writable. The message shows the path as the user gave it.
+    """
+    p = Path(path)
+    shown = repr(path) if isinstance(path, str) else repr(str(path))
+    if suffixes and p.suffix.lower() not in suffixes:
+        raise InputError(f"{flag}: {shown}: expected a file name ending in {' or '.join(suffixes)}")
+    if p.is_dir():
+        raise InputError(f"{flag}: {shown} is a directory; expected a file name")
+    parent = p.parent if str(p.parent) else Path(".")
+    if not parent.is_dir():
+        raise InputError(f"{flag}: {shown}: directory {str(parent)!r} does not exist")
+    if writable and not os.access(parent, os.W_OK):
+        raise InputError(f"{flag}: {shown}: directory {str(parent)!r} is not writable")
+    return p
