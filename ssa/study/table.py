@@ -211,6 +211,17 @@ def _parse_column(cells: list[str]) -> np.ndarray:
 LEVEL = 0.95
 
 
+def _finite_or_trivial(values) -> tuple[np.ndarray, tuple | None]:
+    """The finite values, and the (mean, std, low, high, n) answer when n < 2 settles it."""
+    v = np.asarray(values, dtype=np.float64)
+    v = v[np.isfinite(v)]
+    if v.size == 0:
+        return v, (math.nan, math.nan, math.nan, math.nan, 0)
+    if v.size == 1:
+        return v, (float(v[0]), math.nan, math.nan, math.nan, 1)
+    return v, None
+
+
 def t_interval(values: np.ndarray, level: float = LEVEL) -> tuple[float, float, float, float, int]:
     """(mean, std, low, high, n) of the finite values: Student-t interval of the mean,
     mean -+ t_{(1+level)/2, n-1} s / sqrt(n) with s the sample standard deviation (ddof 1).
@@ -219,14 +230,10 @@ def t_interval(values: np.ndarray, level: float = LEVEL) -> tuple[float, float, 
     """
     from scipy.stats import t as student_t
 
-    v = np.asarray(values, dtype=np.float64)
-    v = v[np.isfinite(v)]
-    n = int(v.size)
-    if n == 0:
-        return math.nan, math.nan, math.nan, math.nan, 0
-    mean = float(v.mean())
-    if n == 1:
-        return mean, math.nan, math.nan, math.nan, 1
+    v, early = _finite_or_trivial(values)
+    if early is not None:
+        return early
+    n, mean = int(v.size), float(v.mean())
     sd = float(v.std(ddof=1))
     half = float(student_t.ppf(0.5 + level / 2, n - 1)) * sd / math.sqrt(n)
     return mean, sd, mean - half, mean + half, n
@@ -236,14 +243,10 @@ def bootstrap_interval(values: np.ndarray, level: float = LEVEL, *, resamples: i
                        rng: np.random.Generator) -> tuple[float, float, float, float, int]:
     """(mean, std, low, high, n) like :func:`t_interval`, but the interval is the percentile
     bootstrap of the mean: ``resamples`` resamples with replacement drawn from ``rng``."""
-    v = np.asarray(values, dtype=np.float64)
-    v = v[np.isfinite(v)]
-    n = int(v.size)
-    if n == 0:
-        return math.nan, math.nan, math.nan, math.nan, 0
-    mean = float(v.mean())
-    if n == 1:
-        return mean, math.nan, math.nan, math.nan, 1
+    v, early = _finite_or_trivial(values)
+    if early is not None:
+        return early
+    n, mean = int(v.size), float(v.mean())
     means = v[rng.integers(0, n, size=(resamples, n))].mean(axis=1)
     lo, hi = np.quantile(means, [0.5 - level / 2, 0.5 + level / 2])
     return mean, float(v.std(ddof=1)), float(lo), float(hi), n
