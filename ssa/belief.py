@@ -36,7 +36,7 @@ _PROB_TOL = 1e-9
 def _check_distribution(name: str, p: np.ndarray) -> None:
     """Raise ValueError unless ``p`` (..., K) holds finite, non-negative rows summing to 1."""
     if not np.all(np.isfinite(p)):
-        raise ValueError(f"{name} must be finite; got non-finite entries")
+        raise ValueError(f"{name} must be finite; got {p!r}" if p.size < 20 else f"{name} must be finite; got non-finite entries")
     if np.any(p < 0):
         raise ValueError(f"{name} must be >= 0; got minimum {float(p.min())!r}")
     s = p.sum(axis=-1)

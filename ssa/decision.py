@@ -26,6 +26,7 @@ from scipy.optimize import brentq
 
 from ssa import _decision_kernels as _kernels
 from ssa._belief_kernels import single_threaded
+from ssa.belief import _PROB_TOL, _check_distribution
 
 __all__ = [
     "SequentialDecision",
@@ -44,7 +45,6 @@ __all__ = [
     "POLICIES",
 ]
 
-_PROB_TOL = 1e-9
 _CHUNK = 1 << 15  # cells per block of the numpy reference
 # Fewer cells than this are evaluated on the calling thread only (a parallel launch
 # costs more than the work there, and far more when the cores are busy).
@@ -74,25 +74,13 @@ def _check_int(name, value, minimum):
     return int(value)
 
 
-def _check_rows(name, arr):
-    if not np.all(np.isfinite(arr)):
-        raise ValueError(f"{name} must be finite; got {arr!r}" if arr.size < 20 else f"{name} must be finite")
-    if np.any(arr < 0):
-        raise ValueError(f"{name} must be >= 0; got minimum {float(arr.min())!r}")
-    s = arr.sum(axis=-1)
-    bad = np.abs(s - 1.0) > _PROB_TOL
-    if np.any(bad):
-        first = np.unravel_index(int(np.argmax(bad)), s.shape)
-        raise ValueError(f"{name} rows must sum to 1 within {_PROB_TOL:g}; row {first} sums to {float(s[first])!r}")
-
-
 def _check_likelihood(likelihood, k=None):
     lik = np.asarray(likelihood, dtype=np.float64)
     if lik.ndim != 2 or lik.shape[0] != lik.shape[1] or lik.shape[0] < 2:
         raise ValueError(f"likelihood must be a square (K, K) matrix with K >= 2; got shape {lik.shape}")
     if k is not None and lik.shape[0] != k:
         raise ValueError(f"likelihood must be ({k}, {k}) to match the prior's K = {k}; got {lik.shape}")
-    _check_rows("likelihood", lik)
+    _check_distribution("likelihood", lik)
     return np.ascontiguousarray(lik)
 
 
@@ -120,7 +108,7 @@ def _prepare(prior, likelihood, c_obs, cost, max_obs, check_prior=True):
     k = pi.shape[-1]
     lik = _check_likelihood(likelihood, k)
     if check_prior:
-        _check_rows("prior", pi)
+        _check_distribution("prior", pi)
     cst = _check_cost(cost, k)
     batch = pi.shape[:-1]
     n = int(np.prod(batch, dtype=np.int64))
@@ -175,7 +163,7 @@ def _run(pi, batch, lik, cst, c, c_step, max_obs, settle):
         if n and bad.max() >= 0:
             raise _bad_prior(pi, int(bad[bad >= 0].min()), batch)
     else:
-        _check_rows("prior", pi)
+        _check_distribution("prior", pi)
         c_full = np.array(np.broadcast_to(c, (n,))) if c_step == 0 else c
         kernel, args = (
             (_kernels.observe_only, (pi, cst, mc, offsets, c_full, observe, decision))
@@ -278,7 +266,7 @@ def stop_now(prior, cost=None) -> tuple[np.ndarray, np.ndarray]:
     pi = np.asarray(prior, dtype=np.float64)
     if pi.ndim < 1 or pi.shape[-1] < 2:
         raise ValueError(f"prior must have shape (..., K) with K >= 2; got {pi.shape}")
-    _check_rows("prior", pi)
+    _check_distribution("prior", pi)
     cst = _check_cost(cost, pi.shape[-1])
     with np.errstate(under="ignore"):
         r = pi @ cst.T
