@@ -55,16 +55,21 @@ def _plain(value: Any) -> Any:
     return value
 
 
+def _check_index(node: Any, index: int, where: str, path: str) -> None:
+    """ScenarioError unless ``node`` (at ``where`` in override ``path``) is a list holding ``index``."""
+    if not isinstance(node, list):
+        raise ScenarioError(f"override path {path!r}: {where!r} is not an array")
+    if index >= len(node):
+        raise ScenarioError(f"override path {path!r}: index {index} out of range (the array has "
+                            f"{len(node)} item(s))")
+
+
 def _set(data: dict, parts: list[str | int], value: Any, path: str) -> None:
     node: Any = data
     for depth, part in enumerate(parts[:-1]):
         here = format_path(tuple(parts[: depth + 1]))
         if isinstance(part, int):
-            if not isinstance(node, list):
-                raise ScenarioError(f"override path {path!r}: {here!r} is not an array")
-            if part >= len(node):
-                raise ScenarioError(f"override path {path!r}: index {part} out of range (the array has "
-                                    f"{len(node)} item(s))")
+            _check_index(node, part, here, path)
             nxt = node[part]
         else:
             if not isinstance(node, dict):
@@ -77,11 +82,7 @@ def _set(data: dict, parts: list[str | int], value: Any, path: str) -> None:
     last = parts[-1]
     parent = format_path(tuple(parts[:-1]))
     if isinstance(last, int):
-        if not isinstance(node, list):
-            raise ScenarioError(f"override path {path!r}: {parent!r} is not an array")
-        if last >= len(node):
-            raise ScenarioError(f"override path {path!r}: index {last} out of range (the array has "
-                                f"{len(node)} item(s))")
+        _check_index(node, last, parent, path)
         node[last] = value
         return
     if not isinstance(node, dict):
