@@ -247,8 +247,8 @@ class Simulation:
         # 7. links (symmetric; the diagonal says each sensor hears itself)
         s_ = w.sensors
         links = link_graph(sen_fixed, s_.comm_range, s_.comm_half_angle,
-                           occulting_radius=s_.link_occulting_radius) if S > 1 else np.zeros((1, 1), bool)
-        reach = links | np.eye(S, dtype=bool)  # reach[r, j]: receiver r gets sensor j's observations
+                           occulting_radius=s_.link_occulting_radius) if S > 1 else np.ones((1, 1), bool)
+        reach = links  # reach[r, j]: receiver r gets sensor j's observations (the diagonal: its own)
 
         # 8. fuse: every observation goes to its taker and the taker's neighbours
         touched = np.empty(0, dtype=np.int64)
