@@ -18,6 +18,7 @@ LAYERS = [
     ("sensors",),
     ("ssa.errors", "ssa.version"),
     ("ssa.core", "ssa.catalog"),
+    ("ssa.track",),  # tracking kernels: filter, association, allocation (on ssa.core)
     ("ssa.scenario",),
     ("ssa.io",),
     ("ssa.sim",),
