@@ -12,7 +12,7 @@ from __future__ import annotations
 
 __all__ = [
     "OKABE_ITO", "OKABE_ITO_RGB", "rgb", "SENSOR_COLOURS", "SENSOR_RGB", "CLASS_COLOURS", "SCENE_CLASS_RGB",
-    "STATE_COLOURS", "EARTH_COLOUR", "ERROR_COLOURS", "ENTROPY_COLOUR", "LINE_STYLES", "MARKERS",
+    "STATE_COLOURS", "EARTH_COLOUR", "ERROR_COLOURS", "ENTROPY_COLOUR", "STATUS_COLOURS", "LINE_STYLES", "MARKERS",
     "sensor_colour", "series_style",
 ]
 
@@ -47,6 +47,9 @@ EARTH_COLOUR = OKABE_ITO["green"]
 ENTROPY_COLOUR = OKABE_ITO["orange"]
 #: the kinds of wrong decision (Figure 5.4)
 ERROR_COLOURS = {"missed": OKABE_ITO["vermillion"], "false": OKABE_ITO["blue"], "misclassified": OKABE_ITO["purple"]}
+#: the run status in the HTML report (also in bold, so colour is not the only cue); other statuses stay uncoloured
+STATUS_COLOURS = {"completed": OKABE_ITO["green"], "interrupted": OKABE_ITO["vermillion"],
+                  "failed": OKABE_ITO["vermillion"]}
 #: line styles and markers of overlapping series, cycled with the colours
 LINE_STYLES = ["-", "--", "-.", ":", (0, (5, 1, 1, 1, 1, 1))]
 MARKERS = ["o", "s", "^", "v", "D", "P", "X"]

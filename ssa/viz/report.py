@@ -22,6 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from ssa.viz import plots
+from ssa.viz.palette import STATUS_COLOURS
 
 __all__ = ["write_report", "render_html", "SECTIONS", "figure_png"]
 
@@ -36,8 +37,7 @@ table{border-collapse:collapse;margin:.6em 0;font-size:.92em}th,td{border:1px so
 th{background:#f2f2f2}td.n{text-align:right;font-variant-numeric:tabular-nums}
 figure{margin:1em 0}figure img{max-width:100%;height:auto;border:1px solid #eee}figcaption{font-size:.9em;color:#555}
 pre{background:#f7f7f7;padding:.8em;overflow-x:auto;font-size:.85em}nav a{margin-right:.8em}
-.status-completed{color:#009E73;font-weight:bold}.status-interrupted,.status-failed{color:#D55E00;font-weight:bold}
-"""
+""" + "".join(f".status-{status}{{color:{colour};font-weight:bold}}" for status, colour in STATUS_COLOURS.items()) + "\n"
 
 
 def figure_png(fig, dpi: int = 90) -> bytes:

@@ -92,6 +92,16 @@ def test_tables_one_row_per_sensor_and_object(html_text):
     assert f"<td>steps recorded</td><td>{rec.n_steps}" in text
 
 
+def test_status_colours_come_from_the_palette(html_text):
+    from ssa.viz.palette import OKABE_ITO, STATUS_COLOURS
+
+    text, _ = html_text
+    assert set(STATUS_COLOURS.values()) <= set(OKABE_ITO.values())
+    for status, colour in STATUS_COLOURS.items():
+        assert f".status-{status}{{color:{colour};" in text
+    assert '<td class="status-completed">completed</td>' in text
+
+
 def test_text_is_escaped(html_text):
     text, _ = html_text
     assert "<title>sbss &lt;run&gt; &amp; report</title>" in text and "<run>" not in text
