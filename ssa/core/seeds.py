@@ -4,7 +4,9 @@ A run's ``simulation.seed`` roots ``SeedSequence(seed)``; its children are, by p
 
 - ``spawn(2)[0]``: the generator that draws the scenario's random populations (when the
   world is built);
-- ``spawn(2)[1].spawn(S)``: one observation generator per sensor, in sensor order.
+- ``spawn(2)[1].spawn(S)``: one observation generator per sensor, in sensor order;
+- ``spawn(3)[2]``: the range-bearing measurement generator of ``[tracking]``
+  (``SeedSequence.spawn`` numbers children 0, 1, 2, ..., so adding it moved nothing).
 
 A study's master seed roots its own tree: run r's ``simulation.seed`` is the first
 32-bit word of child r. Nothing else in ssa-sim draws random numbers, and nothing
@@ -15,13 +17,13 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["population_rng", "observation_rngs", "run_seeds"]
+__all__ = ["measurement_rng", "population_rng", "observation_rngs", "run_seeds"]
 
-_POPULATIONS, _OBSERVATIONS = 0, 1
+_POPULATIONS, _OBSERVATIONS, _MEASUREMENTS = 0, 1, 2
 
 
 def _purposes(seed: int) -> list[np.random.SeedSequence]:
-    return np.random.SeedSequence(seed).spawn(2)
+    return np.random.SeedSequence(seed).spawn(3)
 
 
 def population_rng(seed: int) -> np.random.Generator:
@@ -32,6 +34,11 @@ def population_rng(seed: int) -> np.random.Generator:
 def observation_rngs(seed: int, n_sensors: int) -> list[np.random.Generator]:
     """One observation generator per sensor (``n_sensors`` of them, in sensor order)."""
     return [np.random.default_rng(s) for s in _purposes(seed)[_OBSERVATIONS].spawn(n_sensors)]
+
+
+def measurement_rng(seed: int) -> np.random.Generator:
+    """The generator of the range-bearing measurement noise (all sensors, in look order)."""
+    return np.random.default_rng(_purposes(seed)[_MEASUREMENTS])
 
 
 def run_seeds(master_seed: int, runs: int) -> list[int]:

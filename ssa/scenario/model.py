@@ -28,6 +28,7 @@ from ssa.scenario._problems import (
 )
 from ssa.scenario.catalogs import BASE_DIR, CatalogSpec, base_dir_of, id_clashes, load_catalogs
 from ssa.scenario.decision import Belief, Decision, Recording
+from ssa.scenario.tracking import Tracking
 from ssa.scenario.domain import Domain, Prior
 from ssa.scenario.fields import ScenarioModel
 from ssa.scenario.limits import MAX_NESTING, MAX_RUN_BYTES, format_bytes, run_memory_estimate, too_deep
@@ -73,6 +74,7 @@ class Scenario(ScenarioModel):
     decision: Decision = Field(default_factory=Decision)
     belief: Belief = Field(default_factory=Belief)
     recording: Recording = Field(default_factory=Recording)
+    tracking: Tracking | None = None  # None: no [tracking] table, the seed's system
     objects: list[ObjectSpec] = []
     populations: list[Population] = []
     catalogs: list[CatalogSpec] = []
@@ -90,6 +92,11 @@ class Scenario(ScenarioModel):
         return self.model_dump() == other.model_dump()
 
     __hash__ = None  # mutable-looking lists inside; compare, don't hash
+
+    @property
+    def tracking_config(self) -> Tracking:
+        """The ``[tracking]`` table, or its defaults (tracking off, unlimited looks) when absent."""
+        return self.tracking if self.tracking is not None else Tracking()
 
     @property
     def source(self) -> str:

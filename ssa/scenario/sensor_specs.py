@@ -17,6 +17,7 @@ from ssa.scenario._problems import problem
 from ssa.scenario.fields import K, Deg, Km, ScenarioModel, StochasticMatrix, Unit
 from ssa.scenario.limits import MAX_ID
 from ssa.scenario.objects import Orbit
+from ssa.scenario.tracking import Measurement
 
 
 class Region(ScenarioModel):
@@ -89,10 +90,16 @@ class SensorBase(ScenarioModel):
     likelihood: Likelihood
     occlusion: bool = True
     occulting_radius_km: Km = Field(R_EARTH, gt=0.0)
+    measurement: Measurement | None = None  # range-bearing noise for [tracking]; None: the kind's defaults
 
     @property
     def display_name(self) -> str:
         return self.name if self.name else f"{self.kind}-{self.id}"
+
+    @property
+    def measurement_sigmas(self) -> tuple[float, float]:
+        """(range sigma [km], inf = angles only; bearing sigma [rad]) of its range-bearing measurements."""
+        return (self.measurement or Measurement()).sigmas(self.kind)
 
     @property
     def comm_region(self) -> Region:

@@ -19,6 +19,22 @@ from ssa.core.seeds import population_rng
 from ssa.core.transition import make_transition
 from ssa.sim.factories import likelihood_matrix, mean_anomaly_at_epoch, objects_at_epoch, polar_grid, prior_array
 from ssa.sim.world import SensorSet, World
+from ssa.track.config import TrackingParams
+
+
+def _tracking(scenario) -> TrackingParams | None:
+    """The runtime tracking parameters, or None when the scenario asks for neither tracks nor a budget."""
+    cfg = scenario.tracking_config
+    S = len(scenario.sensors)
+    params = TrackingParams(
+        enabled=cfg.enabled, budget=np.full(S, cfg.budget, dtype=np.int64), allocation=cfg.allocation,
+        process_noise=cfg.process_noise, gate_probability=cfg.gate_probability, confirm_hits=cfg.confirm_hits,
+        miss_limit=cfg.miss_limit, epsilon_km=cfg.epsilon_km, lost_probability=cfg.lost_probability,
+        velocity_sigma_frac=cfg.velocity_sigma_frac, kappa=cfg.kappa,
+        sigma_range=np.array([s.measurement_sigmas[0] for s in scenario.sensors]),
+        sigma_bearing=np.array([s.measurement_sigmas[1] for s in scenario.sensors]),
+    )
+    return params if params.active else None
 
 
 def _policy(decision):
@@ -92,12 +108,17 @@ def build_world(scenario, *, command_line: str = "", version: str | None = None)
         {**scenario.belief.params, "prior": prior} if scenario.belief.params else {}))
     if transition_model is not None:  # identity keeps the metadata (and the recording) as before
         metadata["transition_params"] = transition_model.params_json()
+    tracking = _tracking(scenario)
+    if tracking is not None:  # no [tracking] (or one that changes nothing) keeps the metadata as before
+        import json
+
+        metadata["tracking"] = json.dumps(scenario.tracking_config.model_dump(), allow_nan=True)
     world = World(
         grid=grid, prior=prior, object_ids=objs.ids, object_labels=objs.labels.astype(np.int8), objects=objects,
         sensors=sensors, policy=policy, theta0=theta0, epoch_ns=sim.epoch_unix_ns, step_s=sim.step_s,
         n_steps=sim.n_steps, seed=sim.seed, keyframe_every=scenario.recording.keyframe_every,
         flush_seconds=scenario.recording.flush_seconds, transition=scenario.belief.transition,
-        transition_model=transition_model, metadata=metadata,
+        transition_model=transition_model, metadata=metadata, tracking=tracking,
     )
     run = RunInfo(
         metadata=metadata, epoch_ns=world.epoch_ns, step_s=world.step_s, n_steps=world.n_steps,

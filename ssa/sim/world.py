@@ -16,6 +16,7 @@ from orbits.ground import GroundSites
 from orbits.population import OrbitPopulation
 from ssa.core.grid import PolarGrid
 from ssa.core.policy import Policy
+from ssa.track.config import TrackingParams
 
 
 @dataclass(frozen=True)
@@ -82,6 +83,7 @@ class World:
     transition: str = "identity"  # name of the belief transition model, as recorded
     transition_model: object | None = None  # None (identity) or an object with predict(logp (S*N, K)) in place
     metadata: dict[str, str] = field(default_factory=dict)
+    tracking: TrackingParams | None = None  # None (or not active): the seed's system, no budget, no tracks
 
     @property
     def n_states(self) -> int:

@@ -1,0 +1,85 @@
+"""``[tracking]`` and a sensor's ``measurement``: search and track in orbit (docs/tracking.md).
+
+With ``enabled = true`` every look at a cell also measures the objects in it (planar
+range [km] and bearing [rad], Gaussian noise), a sensor that decides a cell holds an
+object starts a track, tracks are filtered on Keplerian dynamics and move their
+occupancy through the sensor's belief map. ``looks_per_step`` bounds the looks (search
+looks at cells plus track measurements) of every sensor at every step, with tracking on
+or off; unlimited (None) is the seed's behaviour.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Literal
+
+from pydantic import Field, model_validator
+
+from ssa.scenario._problems import problem
+from ssa.scenario.fields import ScenarioModel
+from ssa.scenario.limits import MAX_DISTANCE_KM
+
+#: default measurement noise by sensor kind: a radar-like ground sensor (50 m, 0.5 mrad)
+#: and an optical-like space sensor (angles only, 20 microrad); kept equal to ``ssa.track.measurement``
+MEASUREMENT_DEFAULTS = {
+    "ground": {"range_sigma_km": 0.05, "bearing_sigma_deg": math.degrees(5e-4)},
+    "space": {"range_sigma_km": math.inf, "bearing_sigma_deg": math.degrees(2e-5)},
+}
+
+
+class Measurement(ScenarioModel):
+    """A sensor's range-bearing noise: ``range_sigma_km`` (> 0; ``inf`` = angles only) and
+    ``bearing_sigma_deg`` (> 0). A missing key takes the default of the sensor's kind."""
+
+    range_sigma_km: float | None = Field(None, gt=0.0, allow_inf_nan=True)
+    bearing_sigma_deg: float | None = Field(None, gt=0.0, le=10.0)
+
+    @model_validator(mode="after")
+    def _finite_or_inf(self) -> "Measurement":
+        r = self.range_sigma_km
+        if r is not None and (math.isnan(r) or (math.isfinite(r) and r > MAX_DISTANCE_KM)):
+            raise problem("range_sigma_km", f"expected a number > 0 and <= {MAX_DISTANCE_KM:g}, or inf "
+                          "(angles only)", r)
+        return self
+
+    def sigmas(self, kind: str) -> tuple[float, float]:
+        """(range sigma [km], bearing sigma [rad]) with the defaults of ``kind`` filled in."""
+        d = MEASUREMENT_DEFAULTS[kind]
+        r = self.range_sigma_km if self.range_sigma_km is not None else d["range_sigma_km"]
+        b = self.bearing_sigma_deg if self.bearing_sigma_deg is not None else d["bearing_sigma_deg"]
+        return float(r), math.radians(b)
+
+
+class Tracking(ScenarioModel):
+    """Search and track (docs/tracking.md). Every number has a documented default.
+
+    - ``enabled``: measure, track and move track occupancy through the belief maps.
+    - ``looks_per_step``: per-sensor budget of looks per step (None: unlimited, the seed).
+    - ``allocation``: how a budget is spent: ``"risk"`` (the largest risk reduction per
+      look, seed 6.5) or ``"round-robin"`` (candidates in turn; a baseline).
+    - ``process_noise``: white-noise acceleration spectral density q [km^2/s^3].
+    - ``gate_probability``: chi-square gate of the association.
+    - ``confirm_hits``: associated updates before a tentative track is confirmed.
+    - ``miss_limit``: consecutive looks without an associated measurement before lost.
+    - ``epsilon_km``: position tolerance of the uniform estimation cost (6.13).
+    - ``lost_probability``: a track whose P(position error > epsilon) exceeds it is lost.
+    - ``velocity_sigma_frac``: initial velocity sigma as a fraction of the circular speed.
+    - ``kappa``: weight of the observation cost in a track look's risk (6.15), (6.20).
+    """
+
+    enabled: bool = False
+    looks_per_step: int | None = Field(None, ge=1, le=1_000_000)
+    allocation: Literal["risk", "round-robin"] = "risk"
+    process_noise: float = Field(1e-12, ge=0.0, le=1.0)
+    gate_probability: float = Field(0.999, gt=0.0, lt=1.0)
+    confirm_hits: int = Field(3, ge=1, le=100)
+    miss_limit: int = Field(3, ge=1, le=100)
+    epsilon_km: float = Field(100.0, gt=0.0, le=MAX_DISTANCE_KM)
+    lost_probability: float = Field(0.5, gt=0.0, lt=1.0)
+    velocity_sigma_frac: float = Field(0.5, gt=0.0, le=2.0)
+    kappa: float = Field(1.0, ge=0.0)
+
+    @property
+    def budget(self) -> int:
+        """Looks per step per sensor; -1 for unlimited."""
+        return -1 if self.looks_per_step is None else int(self.looks_per_step)

@@ -1,0 +1,94 @@
+"""The track table: every track of every sensor as one set of arrays (docs/tracking.md).
+
+A track belongs to one sensor (``sensor``, a row of the run's sensor table), as a belief
+map does; its state is planar inertial ``x`` = [x, y, vx, vy] (km, km/s) with covariance
+``P`` (4, 4), valid at the time of the last predict. Status (as recorded):
+``TENTATIVE`` (0) until ``confirm_hits`` associated updates, then ``CONFIRMED`` (1);
+``LOST`` (2) in the step it is dropped (missed ``miss_limit`` looks in a row, or its
+position no longer known to within the tolerance, Figure 6.5's dashed arrows).
+
+Rows are kept in creation order (track ids increase), so that every selection below is
+deterministic; removing rows keeps that order.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+
+import numpy as np
+
+TENTATIVE, CONFIRMED, LOST = 0, 1, 2
+STATUS_NAMES = {TENTATIVE: "tentative", CONFIRMED: "confirmed", LOST: "lost"}
+
+
+@dataclass
+class TrackTable:
+    """T tracks as arrays; build an empty one with :meth:`empty`."""
+
+    ids: np.ndarray  # (T,) int64, unique in a run, increasing
+    sensor: np.ndarray  # (T,) int64 row of the owning sensor
+    status: np.ndarray  # (T,) uint8 TENTATIVE | CONFIRMED | LOST
+    x: np.ndarray  # (T, 4) inertial state [km, km/s]
+    P: np.ndarray  # (T, 4, 4) covariance
+    hits: np.ndarray  # (T,) int64 associated updates since the start
+    misses: np.ndarray  # (T,) int64 looks in a row without an associated measurement
+    object_id: np.ndarray  # (T,) int64 true object of the last associated measurement (-1 none); evaluation only
+    cell: np.ndarray  # (T,) int64 predicted cell at the last predict (-1 outside the domain)
+    born_s: np.ndarray  # (T,) float64 time the track was started [s]
+
+    @classmethod
+    def empty(cls) -> "TrackTable":
+        return cls(ids=np.empty(0, np.int64), sensor=np.empty(0, np.int64), status=np.empty(0, np.uint8),
+                   x=np.empty((0, 4)), P=np.empty((0, 4, 4)), hits=np.empty(0, np.int64),
+                   misses=np.empty(0, np.int64), object_id=np.empty(0, np.int64), cell=np.empty(0, np.int64),
+                   born_s=np.empty(0))
+
+    def __len__(self) -> int:
+        return len(self.ids)
+
+    def select(self, keep: np.ndarray) -> "TrackTable":
+        """The rows where ``keep`` (T,) bool is True (or the given row indices), order kept."""
+        return TrackTable(**{f.name: getattr(self, f.name)[keep] for f in fields(self)})
+
+    def append(self, other: "TrackTable") -> "TrackTable":
+        """This table's rows, then ``other``'s."""
+        return TrackTable(**{f.name: np.concatenate([getattr(self, f.name), getattr(other, f.name)])
+                             for f in fields(self)})
+
+    @classmethod
+    def new(cls, first_id: int, sensor: np.ndarray, x: np.ndarray, P: np.ndarray, object_id: np.ndarray,
+            cell: np.ndarray, t: float) -> "TrackTable":
+        """M tentative tracks with ids first_id, first_id + 1, ... and one hit each."""
+        m = len(sensor)
+        return cls(ids=np.arange(first_id, first_id + m, dtype=np.int64), sensor=sensor.astype(np.int64),
+                   status=np.full(m, TENTATIVE, np.uint8), x=x, P=P, hits=np.ones(m, np.int64),
+                   misses=np.zeros(m, np.int64), object_id=object_id.astype(np.int64),
+                   cell=cell.astype(np.int64), born_s=np.full(m, float(t)))
+
+
+def confirm(status: np.ndarray, hits: np.ndarray, confirm_hits: int) -> np.ndarray:
+    """Status (T,) after the M-hits rule: a tentative track with ``hits >= confirm_hits`` is confirmed."""
+    out = status.copy()
+    out[(status == TENTATIVE) & (hits >= confirm_hits)] = CONFIRMED
+    return out
+
+
+def cell_moves(sensor: np.ndarray, old_cell: np.ndarray, new_cell: np.ndarray, n_cells: int):
+    """Which belief cells a confirmed track's move empties and fills, per sensor map.
+
+    ``sensor``, ``old_cell``, ``new_cell`` (T,) for the confirmed tracks (cells -1 outside).
+    Returns ``(src, dst, vacated)`` as flat rows ``sensor * n_cells + cell``: ``src`` (M,)
+    -> ``dst`` (M,) for every track that changed cell inside the domain (the destination
+    takes the source's belief), and ``vacated`` (V,) the cells left with no confirmed
+    track of the same sensor predicted in them (they fall back to the prior). A track
+    leaving the domain only vacates; one entering it has no belief to carry and moves
+    nothing. Sorted, unique vacated rows.
+    """
+    moved = (old_cell != new_cell) & (old_cell >= 0)
+    carried = moved & (new_cell >= 0)
+    src = sensor[carried] * n_cells + old_cell[carried]
+    dst = sensor[carried] * n_cells + new_cell[carried]
+    still = sensor[new_cell >= 0] * n_cells + new_cell[new_cell >= 0]
+    left = np.unique(sensor[moved] * n_cells + old_cell[moved])
+    vacated = left[~np.isin(left, still)]
+    return src, dst, vacated
