@@ -19,15 +19,12 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from ssa.core.belief import entropy, probabilities
-from ssa.sim.build import build_world
 from ssa.errors import InputError
 from ssa.io.files import partial_path
 from ssa.io.writer import Recorder, rebuild_belief
 from ssa.replay import RecordingError, RecordingWarning, open_recording
-from ssa.scenario import load_scenario
 from ssa.sim.loop import METRIC_NAMES, Simulation
 
-DATA = Path(__file__).resolve().parents[1] / "data"
 EXTRA_KEYFRAME = 41  # the loop may pass full maps on any step; the replay must use them
 
 
@@ -45,12 +42,10 @@ class Run:
         return f"Run({self.path.name})"
 
 
-def _simulate(tmp: Path, name: str, keyframe_every: int = 17, chunk_size: int = 8192, snapshot_steps=(),
-              seed: int | None = None, time_of=None) -> Run:
-    scenario = load_scenario(DATA / "scenario_small.toml")
-    if seed is not None:
-        scenario = scenario.with_overrides(seed=seed)
-    world, run = build_world(scenario)
+def _simulate(small_world, tmp: Path, name: str, keyframe_every: int = 17, chunk_size: int = 8192, snapshot_steps=(),
+              time_of=None) -> Run:
+    """Run the ``small_world`` fixture's (World, RunInfo) step by step, recording it to ``tmp / name``."""
+    world, run = small_world
     world = dataclasses.replace(world, keyframe_every=keyframe_every)
     run = dataclasses.replace(run, keyframe_every=keyframe_every)
     path = tmp / name
@@ -71,8 +66,8 @@ def _simulate(tmp: Path, name: str, keyframe_every: int = 17, chunk_size: int = 
 
 
 @pytest.fixture(scope="module")
-def small(tmp_path_factory) -> Run:
-    return _simulate(tmp_path_factory.mktemp("replay"), "small.mcap", snapshot_steps=(0, 30, 77))
+def small(tmp_path_factory, small_world) -> Run:
+    return _simulate(small_world, tmp_path_factory.mktemp("replay"), "small.mcap", snapshot_steps=(0, 30, 77))
 
 
 @pytest.fixture(scope="module")
@@ -138,8 +133,8 @@ def test_iter_beliefs_matches_the_simulator_and_the_plain_scan(small, rec):
     np.testing.assert_array_equal(rec.belief(2, 99), rebuild_belief(small.path, 2, 99))
 
 
-def test_deltas_alone_from_step_zero_rebuild_every_map(tmp_path):
-    run = _simulate(tmp_path, "one_keyframe.mcap", keyframe_every=10_000)
+def test_deltas_alone_from_step_zero_rebuild_every_map(tmp_path, small_world):
+    run = _simulate(small_world, tmp_path, "one_keyframe.mcap", keyframe_every=10_000)
     with open_recording(run.path) as r:
         np.testing.assert_array_equal(r.keyframe_steps, [0, EXTRA_KEYFRAME])
         for k in (1, 40, 42, r.n_steps - 1):
@@ -327,9 +322,8 @@ def test_file_cut_anywhere_is_refused_or_replays_a_prefix_exactly(small, tmp_pat
                                           np.stack([x.metrics.n_obs_total for x in small.records[:n]]))
 
 
-def test_interrupted_status_and_failed_runs(tmp_path):
-    scenario = load_scenario(DATA / "scenario_small.toml")
-    world, run = build_world(scenario)
+def test_interrupted_status_and_failed_runs(tmp_path, small_world):
+    world, run = small_world
     sim = Simulation(world)
     rec = Recorder(tmp_path / "int.mcap", run, flush_seconds=None)
     for k in range(5):
@@ -346,8 +340,8 @@ def test_interrupted_status_and_failed_runs(tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["int.mcap"]  # a failed run keeps nothing
 
 
-def test_times_off_the_step_grid_take_step_numbers_from_the_records(tmp_path):
-    run = _simulate(tmp_path, "odd.mcap", time_of=lambda k: 60.0 * k + 0.25 * (k % 3))
+def test_times_off_the_step_grid_take_step_numbers_from_the_records(tmp_path, small_world):
+    run = _simulate(small_world, tmp_path, "odd.mcap", time_of=lambda k: 60.0 * k + 0.25 * (k % 3))
     with open_recording(run.path) as r:
         np.testing.assert_array_equal(r.steps, np.arange(r.n_steps))
         np.testing.assert_allclose(r.t_s, [x.t_s for x in run.records], atol=1e-9)

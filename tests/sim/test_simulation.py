@@ -26,11 +26,6 @@ from ssa.sim.world import SensorSet, World, n_steps_for
 DATA = Path(__file__).resolve().parents[1] / "data"
 
 
-def small_world(**changes):
-    world, run = build_world(load_scenario(DATA / "scenario_small.toml"))
-    return dataclasses.replace(world, **changes), run
-
-
 # -- truth of cells --------------------------------------------------------------------
 
 
@@ -146,13 +141,13 @@ def test_geo_object_is_decided_correctly_by_sensors_that_stare_at_it():
 # -- determinism and recordings -------------------------------------------------------------
 
 
-def test_same_seed_same_metrics_other_seed_other_observations():
-    w1, _ = small_world()
+def test_same_seed_same_metrics_other_seed_other_observations(small_world):
+    w1, _ = small_world
     a = simulate(w1)
     b = simulate(w1)
     for name in a.metrics:
         np.testing.assert_array_equal(a.metrics[name], b.metrics[name])
-    w2, _ = small_world(seed=w1.seed + 1)
+    w2 = dataclasses.replace(w1, seed=w1.seed + 1)
     c = simulate(w2)
     assert not all(np.array_equal(a.metrics[n], c.metrics[n]) for n in ("n_obs_total", "J"))
 
@@ -174,8 +169,8 @@ def _record(tmp_path, name, world, run, flush_seconds=None):
     return path, res
 
 
-def test_recording_decodes_with_the_plain_reader(tmp_path):
-    world, run = small_world()
+def test_recording_decodes_with_the_plain_reader(tmp_path, small_world):
+    world, run = small_world
     path, res = _record(tmp_path, "a.mcap", world, run)
     counts: dict[str, int] = {}
     with open(path, "rb") as fh:
@@ -195,8 +190,8 @@ def test_recording_decodes_with_the_plain_reader(tmp_path):
     assert meta["ssa-sim-result"]["status"] == "completed"
 
 
-def test_map_rebuilt_from_keyframe_and_deltas_equals_the_simulators(tmp_path):
-    world, run = small_world()
+def test_map_rebuilt_from_keyframe_and_deltas_equals_the_simulators(tmp_path, small_world):
+    world, run = small_world
     path, res = _record(tmp_path, "a.mcap", world, run)
     last = world.n_steps - 1
     assert last % world.keyframe_every != 0  # the rebuild has to apply deltas
@@ -204,8 +199,8 @@ def test_map_rebuilt_from_keyframe_and_deltas_equals_the_simulators(tmp_path):
         np.testing.assert_array_equal(rebuild_belief(path, int(sid), last), res.final_probabilities[i])
 
 
-def test_same_seed_gives_byte_identical_payloads_other_seed_differs(tmp_path):
-    world, run = small_world()
+def test_same_seed_gives_byte_identical_payloads_other_seed_differs(tmp_path, small_world):
+    world, run = small_world
     p1, _ = _record(tmp_path, "a.mcap", world, run)
     p2, _ = _record(tmp_path, "b.mcap", world, run)
     assert _payloads(p1) == _payloads(p2)
@@ -217,8 +212,8 @@ def test_same_seed_gives_byte_identical_payloads_other_seed_differs(tmp_path):
     assert sensors1 != sensors3
 
 
-def test_should_stop_interrupts_cleanly():
-    world, _ = small_world()
+def test_should_stop_interrupts_cleanly(small_world):
+    world, _ = small_world
     calls = {"n": 0}
 
     def stop():
@@ -242,9 +237,9 @@ def test_facade_load_and_simulate_to_a_recording(tmp_path):
     np.testing.assert_array_equal(res.metrics["n_obs_total"], again.metrics["n_obs_total"])
 
 
-def test_occlusion_off_sees_behind_the_earth():
+def test_occlusion_off_sees_behind_the_earth(small_world):
     """A sensor with occlusion off (radius 0) sees a superset of its occluded field of regard."""
-    world, _ = small_world()
+    world, _ = small_world
     far = dataclasses.replace(world.sensors, max_range=np.full(len(world.sensors), 1e6))  # range never limits
     world = dataclasses.replace(world, sensors=far)
     sensors_off = dataclasses.replace(far, occulting_radius=np.zeros(len(world.sensors)))
@@ -259,9 +254,9 @@ def test_occlusion_off_sees_behind_the_earth():
     assert (fov_off & ~fov_on).any()  # the space sensor sees cells behind the Earth only without occlusion
 
 
-def test_belief_topic_alone_rebuilds_any_step(tmp_path):
+def test_belief_topic_alone_rebuilds_any_step(tmp_path, small_world):
     """/ssa/belief carries full maps on keyframe steps and deltas otherwise: plain reader only."""
-    world, run = small_world()
+    world, run = small_world
     path, res = _record(tmp_path, "a.mcap", world, run)
     maps = {}
     with open(path, "rb") as fh:
@@ -280,8 +275,8 @@ def test_belief_topic_alone_rebuilds_any_step(tmp_path):
         np.testing.assert_array_equal(maps[int(sid)], res.final_probabilities[i])
 
 
-def test_j_over_the_field_of_regard_is_the_mean_entropy_of_the_cells_in_view():
-    world, _ = small_world()
+def test_j_over_the_field_of_regard_is_the_mean_entropy_of_the_cells_in_view(small_world):
+    world, _ = small_world
     world = dataclasses.replace(world, policy=SequentialPolicy(gamma=0.05, j_scope="field-of-regard"))
     sim = Simulation(world)
     for _ in range(5):
@@ -298,8 +293,8 @@ def test_j_over_the_field_of_regard_is_the_mean_entropy_of_the_cells_in_view():
     np.testing.assert_allclose(sim.J(), sim.H.sum(axis=1) / (np.log(world.n_states) * sim.N))
 
 
-def test_completion_criterion_keeps_observing_until_the_cells_in_view_are_certain():
-    world, _ = small_world()
+def test_completion_criterion_keeps_observing_until_the_cells_in_view_are_certain(small_world):
+    world, _ = small_world
     plain = simulate(world)
     world = dataclasses.replace(world, policy=SequentialPolicy(gamma=0.05, completion_entropy=0.02))
     sim = Simulation(world)
