@@ -10,8 +10,8 @@ raises is reported (``ok=False``, the error text and traceback) and the others g
   the ``forkserver`` start method (``spawn`` if unavailable). Not ``fork``: a forked
   child of a process whose numba threading layer or other threads are running can hang.
   The fork server preloads ``ssa.study._forkserver`` so each worker starts with the
-  simulator imported and astropy's IERS table read (see docs/montecarlo.md for the
-  measured start-up times).
+  simulator imported (no IERS table is read: the Earth angle needs none; see
+  docs/montecarlo.md for the measured start-up times).
 - ``Engine.dask(address)``: an existing ``distributed`` scheduler; ``Engine.dask_local(N)``
   a ``LocalCluster(n_workers=N, processes=True, threads_per_worker=1)`` on 127.0.0.1
   with the dashboard off, closed afterwards. Needs the ``distributed`` package.

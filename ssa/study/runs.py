@@ -194,7 +194,7 @@ def execute_run(task: RunTask) -> RunOutput:
 
 
 def warm_up(text: str) -> None:
-    """Load every compiled kernel a run of ``text`` uses (numba caches, astropy), in 2 steps."""
+    """Load every compiled kernel a run of ``text`` uses (numba caches), in 2 steps."""
     from ssa.sim.build import build_world
     from ssa.scenario import scenario_with
     from ssa.sim.loop import simulate
