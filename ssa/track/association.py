@@ -15,6 +15,8 @@ Pipeline for one step (all arrays over pairs, no loop over tracks):
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 from scipy.optimize import linear_sum_assignment
 from scipy.sparse import coo_matrix
@@ -159,12 +161,15 @@ def gnn(ti, mi, cost, n_tracks: int, n_meas: int, miss_cost, meas_miss_cost=None
     taking (ties -> unassigned) and are dropped first.
 
     Solved exactly per connected component of the bipartite graph of the pairs with
-    r < 0 (scipy.sparse.csgraph.connected_components): a component that is one pair is
-    taken as it is (vectorised); every other component is a small dense matrix holding r
-    on its pairs and 0 elsewhere (0 = "not assigned") given to
-    scipy.optimize.linear_sum_assignment, and its entries with r < 0 are kept. Any
-    partial matching extends to a full assignment of that matrix with zeros, so the
-    minimum is the same. Duplicate pairs keep their least cost.
+    r < 0 (scipy.sparse.csgraph.connected_components): in a component with one track or
+    one measurement (a single pair included) its least r is taken; every other component
+    is a small dense matrix holding r on its pairs and 0 elsewhere (0 = "not assigned"),
+    solved as an assignment problem whose entries with r < 0 are kept: any partial
+    matching extends to a full assignment with zeros, so the minimum is the same.
+    Components up to 3 x 3 (most of the rest) are solved together by evaluating the 6
+    permutations of their padded 3 x 3 matrices; larger ones by
+    scipy.optimize.linear_sum_assignment, one call each. Duplicate pairs keep their
+    least cost.
 
     Returns (ti_sel, mi_sel) int64 arrays of the chosen pairs, sorted by track.
     """
@@ -210,40 +215,82 @@ def gnn(ti, mi, cost, n_tracks: int, n_meas: int, miss_cost, meas_miss_cost=None
     _, label = connected_components(graph, directed=False)
     comp = label[u]
     n_comp = int(label.max()) + 1
-    pairs_per = np.bincount(comp, minlength=n_comp)
-    single = pairs_per[comp] == 1  # a one-pair component: take it (r < 0)
-    sel_t = [ti[single]]
-    sel_m = [mi[single]]
-    multi = ~single
+    is_track = nodes < t
+    tracks_per = np.bincount(label[is_track], minlength=n_comp)
+    meas_per = np.bincount(label[~is_track], minlength=n_comp)
+    # a star (one track or one measurement, e.g. a single pair): at most one of its pairs
+    # can be chosen, so its least reduced cost (< 0) is the optimum
+    star = (tracks_per[comp] == 1) | (meas_per[comp] == 1)
+    o = np.flatnonzero(star)
+    o = o[np.lexsort((r[o], comp[o]))]
+    head = np.ones(o.size, dtype=bool)
+    head[1:] = comp[o[1:]] != comp[o[:-1]]
+    sel_t = [ti[o[head]]]
+    sel_m = [mi[o[head]]]
+    multi = ~star
     if multi.any():
-        # local row / column index of every node inside its component
-        is_track = nodes < t
-        local = np.empty(nn, dtype=np.int64)
-        for side in (is_track, ~is_track):
-            idx = np.flatnonzero(side)
-            o = idx[np.argsort(label[idx], kind="stable")]
-            lab = label[o]
-            start = np.searchsorted(lab, lab, side="left")
-            local[o] = np.arange(o.size) - start
-        tm, mm, rm, cm = u[multi], v[multi], r[multi], comp[multi]
-        o = np.argsort(cm, kind="stable")
-        tm, mm, rm, cm = tm[o], mm[o], rm[o], cm[o]
-        bounds = np.flatnonzero(np.diff(cm)) + 1
-        for lo, hi in zip(np.r_[0, bounds], np.r_[bounds, cm.size]):
-            rows, cols = local[tm[lo:hi]], local[mm[lo:hi]]
-            dense = np.zeros((int(rows.max()) + 1, int(cols.max()) + 1))
-            dense[rows, cols] = rm[lo:hi]
-            rr, cc = linear_sum_assignment(dense)
-            good = dense[rr, cc] < 0
-            rr, cc = rr[good], cc[good]
-            # back to global indices: row rr of this component is the track with local rr
-            back_t = np.empty(dense.shape[0], dtype=np.int64)
-            back_t[rows] = nodes[tm[lo:hi]]
-            back_m = np.empty(dense.shape[1], dtype=np.int64)
-            back_m[cols] = nodes[mm[lo:hi]] - t
-            sel_t.append(back_t[rr])
-            sel_m.append(back_m[cc])
+        local = _local_index(label, is_track)
+        small = multi & (tracks_per[comp] <= _SMALL) & (meas_per[comp] <= _SMALL)
+        big = multi & ~small
+        for mask, solve in ((small, _solve_small), (big, _solve_each)):
+            if mask.any():
+                k = np.flatnonzero(mask)[solve(comp[mask], local[u[mask]], local[v[mask]], r[mask])]
+                sel_t.append(ti[k])
+                sel_m.append(mi[k])
     st = np.concatenate(sel_t)
     sm = np.concatenate(sel_m)
     o = np.argsort(st, kind="stable")
     return st[o], sm[o]
+
+
+_SMALL = 3  # components up to 3 x 3 are solved by enumerating the 3! permutations at once
+_PERMS = np.array(list(itertools.permutations(range(_SMALL))), dtype=np.int64)
+
+
+def _local_index(label, is_track):
+    """Row (track) or column (measurement) index of every node inside its component."""
+    local = np.empty(label.size, dtype=np.int64)
+    for side in (is_track, ~is_track):
+        idx = np.flatnonzero(side)
+        o = idx[np.argsort(label[idx], kind="stable")]
+        lab = label[o]
+        local[o] = np.arange(o.size) - np.searchsorted(lab, lab, side="left")
+    return local
+
+
+def _solve_small(comp, row, col, r):
+    """Components of at most 3 tracks x 3 measurements, all at once: pad each to a 3 x 3
+    matrix (0 = not assigned), evaluate the 6 permutations, keep the best one's pairs
+    with r < 0. Returns the indices of the chosen pairs into the given ones."""
+    uc, ci = np.unique(comp, return_inverse=True)
+    n = uc.size
+    dense = np.zeros((n, _SMALL, _SMALL))
+    dense[ci, row, col] = r
+    pair = np.full((n, _SMALL, _SMALL), -1, dtype=np.int64)
+    pair[ci, row, col] = np.arange(r.size)
+    ar = np.arange(_SMALL)
+    best = np.argmin(dense[:, ar[None, :], _PERMS].sum(axis=-1), axis=1)  # (n,)
+    cols = _PERMS[best]  # (n, 3)
+    val = dense[np.arange(n)[:, None], ar[None, :], cols]
+    chosen = pair[np.arange(n)[:, None], ar[None, :], cols][val < 0]
+    return chosen
+
+
+def _solve_each(comp, row, col, r):
+    """Larger components: one scipy linear_sum_assignment each, on its dense matrix
+    (0 = not assigned); the indices of the chosen pairs (r < 0) into the given ones."""
+    o = np.argsort(comp, kind="stable")
+    cs = comp[o]
+    bounds = np.flatnonzero(np.diff(cs)) + 1
+    out = []
+    for lo, hi in zip(np.r_[0, bounds], np.r_[bounds, cs.size]):
+        k = o[lo:hi]
+        dense = np.zeros((int(row[k].max()) + 1, int(col[k].max()) + 1))
+        pair = np.full(dense.shape, -1, dtype=np.int64)
+        dense[row[k], col[k]] = r[k]
+        pair[row[k], col[k]] = k
+        rr, cc = linear_sum_assignment(dense)
+        good = dense[rr, cc] < 0
+        out.append(pair[rr[good], cc[good]])
+    chosen = np.concatenate(out) if out else _EMPTY
+    return chosen

@@ -203,3 +203,42 @@ def test_gnn_many_groups_against_dense_per_group_assignment():
         r, c = linear_sum_assignment(dense)
         want += dense[r, c].sum()
     assert got == pytest.approx(want, abs=1e-9)
+
+
+def _best_matching(cost, a, b):
+    """Least total over all partial matchings of a dense cost matrix (NaN = no pair), by recursion."""
+    n_t, n_m = cost.shape
+
+    def rec(i, used):
+        if i == n_t:
+            return b * (n_m - len(used))
+        best = a + rec(i + 1, used)
+        for j in range(n_m):
+            if j not in used and not np.isnan(cost[i, j]):
+                best = min(best, cost[i, j] + rec(i + 1, used | {j}))
+        return best
+
+    return rec(0, frozenset())
+
+
+@pytest.mark.parametrize("shape", [(2, 2), (3, 3), (2, 3), (4, 4), (5, 3), (6, 6)])
+def test_gnn_dense_components_of_every_solver_path(shape):
+    rng = np.random.default_rng(sum(shape))
+    for _ in range(15):
+        cost = rng.uniform(0, 4, shape)
+        cost[rng.random(shape) < 0.3] = np.nan
+        ti, mi = np.nonzero(~np.isnan(cost))
+        # two copies of the component side by side, plus a star: components are independent
+        st_, sm = gnn(np.r_[ti, ti + shape[0], 2 * shape[0], 2 * shape[0]],
+                      np.r_[mi, mi + shape[1], 2 * shape[1], 2 * shape[1] + 1],
+                      np.r_[cost[ti, mi], cost[ti, mi], 1.0, 0.5], 2 * shape[0] + 1, 2 * shape[1] + 2, 2.0)
+        key = {(i, j): c for i, j, c in zip(ti, mi, cost[ti, mi])}
+        got = 0.0
+        n_pairs = 0
+        for i, j in zip(st_.tolist(), sm.tolist()):
+            if i < 2 * shape[0]:
+                got += key[(i % shape[0], j % shape[1])]
+                n_pairs += 1
+        got += 2.0 * (2 * shape[0] - n_pairs) + 2.0 * (2 * shape[1] - n_pairs)
+        assert got == pytest.approx(2 * _best_matching(cost, 2.0, 2.0), abs=1e-9)
+        assert (2 * shape[0], 2 * shape[1] + 1) in set(zip(st_.tolist(), sm.tolist()))
