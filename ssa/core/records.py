@@ -57,6 +57,7 @@ class RunInfo:
     sensors: list[SensorInfo]
     objects: list[ObjectInfo]
     prior: np.ndarray  # (N, K) initial probabilities of every cell
+    measurement_sigmas: np.ndarray | None = None  # (S, 2) range [km], bearing [rad] noise; set iff tracking is on
 
 
 @dataclass(frozen=True)
@@ -107,6 +108,7 @@ class StepRecord:
     links: np.ndarray | None  # (P, 2) linked pairs of sensor ids, first < second; None when not recorded
     metrics: StepMetrics
     beliefs: np.ndarray | None = field(default=None)  # (S, N, K) full maps, given on keyframe steps
+    tracking: object | None = field(default=None)  # ssa.track.records.TrackingStep with [tracking] on, else None
 
 
 @dataclass(frozen=True)

@@ -179,6 +179,46 @@ SPEC: dict[str, list[tuple[str, str, str]]] = {
     ],
 }
 
+#: Messages of search and track (``[tracking]``, docs/tracking.md), in a file of their own
+#: (``ssa_sim/tracking.proto``) so that recordings without tracking keep their schema bytes.
+TRACKING_SPEC: dict[str, list[tuple[str, str, str]]] = {
+    "SensorMeasurements": [
+        ("id", "int32", "sensor id of the taker"),
+        ("x_km", "double", "inertial position x of the sensor when it measured [km]"),
+        ("y_km", "double", "inertial position y [km]"),
+        ("range_sigma_km", "double", "range noise sigma [km]; inf: angles only (range NaN)"),
+        ("bearing_sigma_rad", "double", "bearing noise sigma [rad]"),
+        ("kind", "bytes", "uint8 (M,): look that took it: 0 search look (a cell), 1 track look"),
+        ("cells", "bytes", "int32 (M,): looked cell"),
+        ("object_ids", "bytes", "int32 (M,): the true object measured (for evaluation; not used by the trackers)"),
+        ("range_km", "bytes", "float64 (M,): measured range from the sensor [km]; NaN for angles only"),
+        ("bearing_rad", "bytes", "float64 (M,): measured inertial bearing from the sensor [rad], in (-pi, pi]"),
+    ],
+    "Measurements": [
+        ("step", "uint32", "step index"),
+        ("t_s", "double", "simulation time [s]"),
+        ("sensors", "repeated SensorMeasurements", "every sensor (its own measurements; neighbours receive them over /ssa/links)"),
+    ],
+    "SensorTracks": [
+        ("id", "int32", "sensor id of the owner"),
+        ("track_ids", "bytes", "int32 (T,): track ids, unique in the run"),
+        ("object_ids", "bytes", "int32 (T,): true object of the track's last associated measurement, -1 none (evaluation)"),
+        ("status", "bytes", "uint8 (T,): 0 tentative, 1 confirmed, 2 lost (dropped at the next step)"),
+        ("state", "bytes", "float64 (T, 4) row-major: inertial x, y [km], vx, vy [km/s] after this step's update"),
+        ("covariance", "bytes", "float64 (T, 4, 4) row-major: its error covariance [km^2, km^2/s, km^2/s^2]"),
+        ("cells", "bytes", "int32 (T,): predicted cell at this step (Earth-fixed grid), -1 outside the domain"),
+        ("n_search_looks", "uint32", "search looks (cells observed) at this step"),
+        ("n_track_looks", "uint32", "track looks (measurements pointed at its tracks) at this step"),
+        ("n_associated", "uint32", "measurements (own and neighbours') associated with its tracks at this step"),
+    ],
+    "Tracks": [
+        ("step", "uint32", "step index"),
+        ("t_s", "double", "simulation time [s]"),
+        ("sensors", "repeated SensorTracks", "every sensor"),
+        ("custody", "bytes", "uint8 (No,): 1 where some sensor's track holds the object within 3 sigma (objects in /ssa/config order)"),
+    ],
+}
+
 #: Topic -> message type name (in :data:`SPEC`).
 TOPICS: dict[str, str] = {
     "/ssa/domain": "Domain",
@@ -193,12 +233,15 @@ TOPICS: dict[str, str] = {
     "/ssa/summary": "Summary",
 }
 
+#: Tracking topic -> message type name (in :data:`TRACKING_SPEC`); written only with tracking on.
+TRACKING_TOPICS: dict[str, str] = {"/ssa/measurements": "Measurements", "/ssa/tracks": "Tracks"}
+
 _ARRAY_DTYPES = {"float64": "<f8", "int32": "<i4", "uint8": "u1"}
 
 
 def _bytes_dtypes() -> dict[tuple[str, str], str]:
     out = {}
-    for msg_name, fields in SPEC.items():
+    for msg_name, fields in {**SPEC, **TRACKING_SPEC}.items():
         for name, ftype, comment in fields:
             if ftype == "bytes":
                 word = comment.split()[0]
@@ -225,14 +268,14 @@ _SCALARS = {
 }
 
 
-def _file_descriptor() -> descriptor_pb2.FileDescriptorProto:
-    fdp = descriptor_pb2.FileDescriptorProto(name=FILE_NAME, package=PACKAGE, syntax="proto3")
-    for msg_name, fields in SPEC.items():
+def _file_descriptor(spec: dict, file_name: str) -> descriptor_pb2.FileDescriptorProto:
+    fdp = descriptor_pb2.FileDescriptorProto(name=file_name, package=PACKAGE, syntax="proto3")
+    for msg_name, fields in spec.items():
         msg = fdp.message_type.add(name=msg_name)
         for number, (name, ftype, _comment) in enumerate(fields, start=1):
             words = ftype.split()
             if words[0] == "repeated":
-                if words[1] not in SPEC:
+                if words[1] not in spec:
                     raise ValueError(f"SPEC[{msg_name!r}].{name}: unknown message type {words[1]!r}")
                 msg.field.add(name=name, number=number, label=_F.LABEL_REPEATED, type=_F.TYPE_MESSAGE,
                               type_name=f".{PACKAGE}.{words[1]}")
@@ -245,30 +288,36 @@ def _file_descriptor() -> descriptor_pb2.FileDescriptorProto:
     return fdp
 
 
-FILE_DESCRIPTOR = _file_descriptor()
+FILE_DESCRIPTOR = _file_descriptor(SPEC, FILE_NAME)
 #: Serialised ``FileDescriptorSet`` holding :data:`FILE_DESCRIPTOR`: the schema data of
 #: every channel (each channel's schema name picks its message type).
 FILE_DESCRIPTOR_SET: bytes = descriptor_pb2.FileDescriptorSet(file=[FILE_DESCRIPTOR]).SerializeToString(
     deterministic=True)
+TRACKING_FILE_DESCRIPTOR = _file_descriptor(TRACKING_SPEC, "ssa_sim/tracking.proto")
+#: The schema data of the tracking channels.
+TRACKING_FILE_DESCRIPTOR_SET: bytes = descriptor_pb2.FileDescriptorSet(
+    file=[TRACKING_FILE_DESCRIPTOR]).SerializeToString(deterministic=True)
 
 _POOL = descriptor_pool.DescriptorPool()
 _POOL.Add(FILE_DESCRIPTOR)
-#: Message classes by short name, e.g. ``MESSAGES["Truth"]``.
+_POOL.Add(TRACKING_FILE_DESCRIPTOR)
+#: Message classes by short name, e.g. ``MESSAGES["Truth"]`` (tracking messages included).
 MESSAGES = {name: message_factory.GetMessageClass(_POOL.FindMessageTypeByName(f"{PACKAGE}.{name}"))
-            for name in SPEC}
+            for name in {**SPEC, **TRACKING_SPEC}}
 
 
 def full_name(name: str) -> str:
     """Fully qualified protobuf name of a message type in :data:`SPEC` (the schema name)."""
-    if name not in SPEC:
-        raise ValueError(f"name: unknown message type {name!r}; expected one of {sorted(SPEC)}")
+    if name not in SPEC and name not in TRACKING_SPEC:
+        raise ValueError(f"name: unknown message type {name!r}; expected one of {sorted({**SPEC, **TRACKING_SPEC})}")
     return f"{PACKAGE}.{name}"
 
 
-def proto_text() -> str:
-    """The schema as ``.proto`` source (proto3), with every field's units and dtype."""
+def proto_text(spec: dict | None = None) -> str:
+    """The schema as ``.proto`` source (proto3), with every field's units and dtype
+    (``spec``: :data:`SPEC` by default, or :data:`TRACKING_SPEC`)."""
     lines = ['syntax = "proto3";', "", f"package {PACKAGE};", ""]
-    for msg_name, fields in SPEC.items():
+    for msg_name, fields in (SPEC if spec is None else spec).items():
         lines.append(f"message {msg_name} {{")
         for number, (name, ftype, comment) in enumerate(fields, start=1):
             lines.append(f"  {ftype} {name} = {number};  // {comment}")

@@ -35,7 +35,8 @@ from ssa.errors import InputError
 from ssa.version import __version__
 from ssa.core.records import ObjectOutcome, RunInfo, StepRecord
 from ssa.io.files import partial_path
-from ssa.io.schemas import FILE_DESCRIPTOR_SET, MESSAGES, TOPICS, full_name
+from ssa.io.schemas import (FILE_DESCRIPTOR_SET, MESSAGES, TOPICS, TRACKING_FILE_DESCRIPTOR_SET, TRACKING_TOPICS,
+                            full_name)
 
 #: Format version of the recording layout, in the ``ssa-sim`` metadata record.
 RECORDING_FORMAT = "1"
@@ -194,6 +195,14 @@ class Recorder:
                                                          data=FILE_DESCRIPTOR_SET)
                 self._channels[topic] = self._writer.register_channel(
                     topic=topic, message_encoding=MessageEncoding.Protobuf, schema_id=schema_id)
+            self._tracking = run.measurement_sigmas is not None  # search and track: two more topics
+            if self._tracking:
+                for topic, msg_name in TRACKING_TOPICS.items():
+                    schema_id = self._writer.register_schema(name=full_name(msg_name),
+                                                             encoding=SchemaEncoding.Protobuf,
+                                                             data=TRACKING_FILE_DESCRIPTOR_SET)
+                    self._channels[topic] = self._writer.register_channel(
+                        topic=topic, message_encoding=MessageEncoding.Protobuf, schema_id=schema_id)
             self._write_static()
             self._flush()
         except BaseException:
@@ -322,6 +331,14 @@ class Recorder:
             _SensorDecisions(id=ids[i], cells=_i4(ss.decided_cells), decisions=_u1(ss.decisions))
             for i, ss in enumerate(rec.sensors)]).SerializeToString(deterministic=True)))
         payloads.append(("/ssa/metrics", self._metrics(rec, t_s, ids)))
+        if self._tracking:
+            from ssa.io.tracking_messages import measurements_payload, tracks_payload
+
+            if rec.tracking is None:
+                raise ValueError("rec.tracking: None in a run with tracking on; expected the step's TrackingStep")
+            payloads.append(("/ssa/measurements", measurements_payload(
+                step, t_s, rec.tracking, self._sensor_ids, np.asarray(rec.object_ids), self.run.measurement_sigmas)))
+            payloads.append(("/ssa/tracks", tracks_payload(step, t_s, rec.tracking, self._sensor_ids)))
 
         for topic, data in payloads:
             self._add(topic, log_time, data, step)

@@ -136,5 +136,7 @@ def build_world(scenario, *, command_line: str = "", version: str | None = None)
             omega_rad=float(objs.omega_rad[i]), mean_anomaly_rad=float(M0[i]),
         ) for i in range(len(objs))],
         prior=prior,
+        measurement_sigmas=np.stack([tracking.sigma_range, tracking.sigma_bearing], axis=1)
+        if tracking is not None and tracking.enabled else None,
     )
     return world, run

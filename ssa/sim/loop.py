@@ -7,16 +7,21 @@ One step, at t_k = k * step_s:
 3. the true state of every cell (class of the object inside; shared cells: see
    :func:`truth_of_cells`); then, after the first step and only with a non-identity
    transition model, every belief map is predicted forward (``World.transition_model``);
+   With search and track on (``[tracking]``, docs/tracking.md), tracks are predicted and
+   move their occupancy between cells here (``ssa.sim.tracking``);
 4. each sensor's field of regard (cell centroids, ``sensors.geometry``);
 5. each sensor's policy decides, per cell in its field of regard, whether to observe,
-   from its own belief, with c_obs = gamma * J_i (J before this step's update);
-6. observations sampled, each sensor with its own generator;
+   from its own belief, with c_obs = gamma * J_i (J before this step's update); with a
+   look budget, the looks (cells and track measurements) are allocated here;
+6. observations sampled, each sensor with its own generator (and, with tracking, the
+   range-bearing measurements of the objects in the looked cells);
 7. the link graph (both sensors in each other's communication region, clear line of
    sight);
 8. each sensor fuses its own and its linked neighbours' observations of this step
    (seed 2.38, 5.23; docs/design.md) in one vectorised log-space update;
 9. decisions re-evaluated for every cell a sensor looked at (its field of regard) or
-   whose belief changed; other cells keep their status;
+   whose belief changed; other cells keep their status; with tracking, measurements
+   are then shared over the same links, associated, and tracks updated and started;
 10. metrics against the truth at this step; per object first view and first correct
     decision;
 11. record (optional).
@@ -134,6 +139,11 @@ class Simulation:
         self._lik_groups = [np.flatnonzero(group_of.reshape(-1) == g) for g in range(group_of.max() + 1)]
         self._upper = np.triu(np.ones((S, S), dtype=bool), 1)  # each linked pair once, first < second
         self._j_in_view = getattr(world.policy, "j_scope", "domain") == "field-of-regard"
+        self.tracker = None  # search and track (ssa.sim.tracking): only when it changes anything
+        if world.tracking is not None and world.tracking.active:
+            from ssa.sim.tracking import Tracker
+
+            self.tracker = Tracker(world)
 
     # -- pieces of a step -------------------------------------------------------------
 
@@ -207,6 +217,18 @@ class Simulation:
         model.predict(self.logp)
         self.H = entropy(self.logp).reshape(self.S, self.N)
         return True
+
+    def move_tracks(self, kin: Kinematics) -> np.ndarray | None:
+        """Stage 3c (search and track only): drop lost tracks, predict the others, move the
+        occupancy of confirmed tracks that changed cell (``ssa.sim.tracking``); returns the
+        changed flat rows (U,), or None without tracking."""
+        if self.tracker is None:
+            return None
+        moved = self.tracker.predict(kin, self.logp, self.k)
+        if len(moved):
+            self.H.reshape(-1)[moved] = entropy(self.logp[moved])
+            self.verdict_valid.reshape(-1)[moved] = False
+        return moved
 
     def choose(self, fov: np.ndarray, J: np.ndarray, predicted: bool) -> tuple[list, list]:
         """Stage 5: per sensor, its field-of-regard cells (F_s,) and which of them it observes
@@ -290,13 +312,23 @@ class Simulation:
         kin = self.propagate(t)
         obj_cells, truth, shared = self.cells_and_truth(kin)
         predicted = self.predict()
+        moved = self.move_tracks(kin)
         fov = self.fields_of_regard(kin.sensor_fixed)
         J_before = self.policy_J(fov)
         fov_cells, want = self.choose(fov, J_before, predicted)
+        if self.tracker is not None:
+            want, track_looks = self.tracker.allocate(fov_cells, want, J_before, self.logp, kin, self.k)
         obs_cells, obs_values, n_obs_step = self.observe(fov_cells, want, truth)
+        if self.tracker is not None:
+            measurements = self.tracker.measure(obs_cells, track_looks, obj_cells, kin)
         links = self.links(kin.sensor_fixed)
         touched, n_fused = self.fuse(obs_cells, obs_values, links)
+        if moved is not None and len(moved):
+            touched = np.union1d(touched, moved)
         J_after, touched = self.decide(touched, fov, predicted)
+        tracking = None
+        if self.tracker is not None:
+            tracking = self.tracker.update(measurements, links, self.decided, self.decision, kin, t)
         missed, false, miscls = error_counts(self.decided, self.decision, truth)
         metrics = StepMetrics(
             J=J_after, c_obs=_policy_c_obs(w.policy, J_before), n_obs_step=n_obs_step,
@@ -314,6 +346,7 @@ class Simulation:
             object_cells=obj_cells, sensor_ids=w.sensors.ids, sensor_r=kin.sensor_r, sensor_v=kin.sensor_v,
             sensors=sensors, links=pairs, metrics=metrics,
             beliefs=probabilities(self.logp).reshape(self.S, self.N, self.K) if want_beliefs else None,
+            tracking=tracking,
         )
 
     def _sensor_steps(self, fov_cells: list, obs_cells: list, obs_values: list, touched: np.ndarray) -> list:
@@ -367,6 +400,11 @@ def simulate(world: World, *, record=None, progress: bool = False,
         from tqdm import tqdm
 
         bar = tqdm(total=T, unit="step", delay=1.0, leave=False, dynamic_ncols=True)
+    totals = None
+    if sim.tracker is not None:
+        from ssa.sim.tracking import TrackingTotals
+
+        totals = TrackingTotals(T, S, world.object_ids)
     t0 = time.perf_counter()
     interrupted = False
     k = 0
@@ -380,6 +418,8 @@ def simulate(world: World, *, record=None, progress: bool = False,
             for name in METRIC_NAMES:
                 store[name][k] = getattr(m, name)
             shared[k] = m.shared_cells
+            if totals is not None:
+                totals.add(k, rec.t_s, rec.tracking)
             if bar is not None:
                 bar.update(1)
             if should_stop is not None and should_stop():
@@ -400,4 +440,5 @@ def simulate(world: World, *, record=None, progress: bool = False,
         final_decided=sim.decided.copy(), final_decision=sim.decision.copy(),
         final_n_obs=sim.n_obs, final_object_cells=sim.last_object_cells.copy(),
         first_correct_by_sensor=sim.times.first_correct_by.copy(),
+        extra={"tracking": totals.as_dict()} if totals is not None else {},
     )

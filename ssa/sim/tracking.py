@@ -1,0 +1,357 @@
+"""The search-and-track stages of a step (docs/tracking.md), called by ``ssa.sim.loop``
+only when the world's ``tracking`` is active (tracking on, or a finite look budget).
+
+Per step, in the loop's order:
+
+- :meth:`Tracker.predict` (after the belief prediction): tracks lost at the last step
+  are dropped and the cells their occupancy held fall back to the prior (the cell is
+  reopened, Figure 6.5's dashed arrows); the others are predicted to t (UKF, Keplerian
+  dynamics); a confirmed track that changed cell carries its cell's belief into the new
+  cell and leaves the prior behind; a track whose P(position error > epsilon) exceeds
+  ``lost_probability`` is lost.
+- :meth:`Tracker.allocate` (after the policy's choice): the candidates are the cells the
+  policy wants to look at and the tracks in view whose next measurement lowers their
+  estimation risk (r1 < r0, seed 6.3.3); within each sensor's budget the largest risk
+  reductions are taken (or candidates in turn, ``round-robin``).
+- :meth:`Tracker.measure` (after the ternary observations): every look measures the
+  objects it sees inside its cell.
+- :meth:`Tracker.update` (after the decisions): measurements go to the taker and its
+  linked neighbours; each receiver associates them with its tracks (chi-square gate,
+  GNN), updates them, counts misses, starts tentative tracks from its own unassociated
+  measurements in cells it has decided hold an object, confirms tracks.
+
+All arrays are over tracks, measurements or looks; the only loops run over sensors.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.stats import chi2
+
+from orbits.earth import inertial_to_fixed, fixed_to_inertial
+from ssa.core.belief import log_belief, probabilities
+from ssa.core.seeds import measurement_rng
+from ssa.track.allocation import allocate
+from ssa.track.association import candidate_pairs, gate_threshold, gnn, mahalanobis2
+from ssa.track.iod import initial_state
+from ssa.track.looks import innovation_renyi_gain, objects_in_looks, visible
+from ssa.track.measurement import sample_measurements
+from ssa.track.records import SEARCH_LOOK, TRACK_LOOK, Measurements, TrackingStep
+from ssa.track.tracks import CONFIRMED, LOST, TrackTable, confirm
+from ssa.track.ukf import UKFParams, innovation, predict_measurement, ukf_predict, ukf_update
+from ssa.track.values import categorical_renyi_gain, position_miss_probability, ternary_look_value, track_look_value
+
+#: chi-square(2) quantile of a 3-sigma (99.73 %) position ellipse: custody
+CUSTODY_D2 = float(chi2.ppf(0.9973, 2))
+
+
+def _post_covariance(P: np.ndarray, S: np.ndarray, Pxz: np.ndarray) -> np.ndarray:
+    """P - Pxz S^-1 Pxz^T (T, 4, 4): the covariance after one more measurement (no data needed)."""
+    K = np.linalg.solve(S, np.swapaxes(Pxz, 1, 2))  # (T, 2, 4) = S^-1 Pxz^T
+    out = P - Pxz @ K
+    return 0.5 * (out + np.swapaxes(out, 1, 2))
+
+
+class Tracker:
+    """The track table of a run and the stages that change it; see the module doc."""
+
+    def __init__(self, world):
+        self.world = world
+        self.p = p = world.tracking
+        s = world.sensors
+        self.S, self.N = len(s), world.grid.n_cells
+        self.tracks = TrackTable.empty()
+        self.next_id = 1
+        self.ukf = UKFParams(q=p.process_noise)
+        self.rng = measurement_rng(world.seed)
+        self.prior_logp = log_belief(np.asarray(world.prior, dtype=np.float64))
+        self.sr = np.asarray(p.sigma_range, dtype=np.float64)
+        self.sb = np.asarray(p.sigma_bearing, dtype=np.float64)
+        self.budget = np.asarray(p.budget, dtype=np.int64)
+        g = world.grid
+        self.cell_depth = np.asarray(g.r_outer - g.r_inner)
+        self.gate = {d: float(gate_threshold(p.gate_probability, d)) for d in (1, 2)}
+        cost = getattr(world.policy, "cost", None)
+        self.cost = np.asarray(cost, dtype=np.float64) if cost is not None else 1.0 - np.eye(world.n_states)
+        self.gamma = float(getattr(world.policy, "gamma", 0.0) or 0.0)
+        order = np.argsort(world.object_ids, kind="stable")
+        self._obj_order, self._obj_sorted = order, np.asarray(world.object_ids)[order]
+        self._looked = np.zeros(0, dtype=bool)  # (T,) tracks looked at by their own sensor this step
+
+    # -- stage 3c ---------------------------------------------------------------------
+
+    def predict(self, kin, logp: np.ndarray, k: int) -> np.ndarray:
+        """Drop last step's lost tracks, predict the rest to t, move confirmed tracks'
+        occupancy in the belief maps ``logp`` (S*N, K) in place; returns the changed flat rows."""
+        t, N = self.tracks, self.N
+        vac_candidates = [np.empty(0, np.int64)]
+        if len(t):
+            lost = t.status == LOST
+            held = lost & (t.hits >= self.p.confirm_hits) & (t.cell >= 0)
+            vac_candidates.append(t.sensor[held] * N + t.cell[held])
+            t = t.select(~lost)
+        src = dst = np.empty(0, np.int64)
+        if len(t) and k > 0:
+            x, P = ukf_predict(t.x, t.P, self.world.step_s, self.ukf)
+            cell = self.world.grid.cell_of(inertial_to_fixed(x[:, :2], kin.theta))
+            # a confirmed track whose position is no longer known to within epsilon is lost (a
+            # tentative one, wide by construction, is lost by its misses only)
+            newly_lost = (t.status == CONFIRMED) & (
+                position_miss_probability(P[:, :2, :2], self.p.epsilon_km) > self.p.lost_probability)
+            conf = (t.status == CONFIRMED) & ~newly_lost
+            moved = conf & (cell != t.cell) & (t.cell >= 0)
+            carried = moved & (cell >= 0)
+            src = t.sensor[carried] * N + t.cell[carried]
+            dst = t.sensor[carried] * N + cell[carried]
+            vac_candidates.append(t.sensor[moved] * N + t.cell[moved])
+            t.x, t.P = x, P
+            t.cell = np.where(newly_lost, t.cell, cell)
+            t.status = np.where(newly_lost, LOST, t.status).astype(np.uint8)
+        self.tracks = t
+        occupied = t.sensor[(t.status == CONFIRMED) & (t.cell >= 0)] * N + t.cell[(t.status == CONFIRMED) & (t.cell >= 0)]
+        vac = np.unique(np.concatenate(vac_candidates))
+        vac = vac[~np.isin(vac, occupied) | np.isin(vac, src)]
+        vac = vac[~np.isin(vac, dst)]
+        carried_logp = logp[src].copy()
+        logp[vac] = self.prior_logp[vac % N]
+        logp[dst] = carried_logp
+        return np.unique(np.concatenate([vac, dst]))
+
+    # -- stage 5b ---------------------------------------------------------------------
+
+    def _track_candidates(self, kin):
+        """Tracks in view of their own sensor: (index (C,), P_post (C, 4, 4), gain (C,) bits)."""
+        t, s = self.tracks, self.world.sensors
+        if not self.p.enabled or not len(t):
+            return np.empty(0, np.int64), np.empty((0, 4, 4)), np.empty(0)
+        own = t.sensor
+        ok = (t.status != LOST) & (t.cell >= 0)
+        ok &= visible(kin.sensor_r[own], t.x[:, :2], s.max_range[own], s.max_half_angle[own], s.occulting_radius[own])
+        idx = np.flatnonzero(ok)
+        if not len(idx):
+            return idx, np.empty((0, 4, 4)), np.empty(0)
+        si = own[idx]
+        _, S, Pxz = predict_measurement(t.x[idx], t.P[idx], kin.sensor_r[si], self.sr[si], self.sb[si], self.ukf)
+        return idx, _post_covariance(t.P[idx], S, Pxz), innovation_renyi_gain(S, self.sr[si], self.sb[si])
+
+    def allocate(self, fov_cells: list, want: list, J: np.ndarray, logp: np.ndarray, kin, k: int):
+        """Spend each sensor's budget: returns (want (per sensor, bool over its field-of-regard
+        cells), track looks (L_t,) track indices)."""
+        S, N = self.S, self.N
+        lik = self.world.sensors.likelihood
+        cells = [fov_cells[s][want[s]] for s in range(S)]
+        n_cells = np.array([len(c) for c in cells], dtype=np.int64)
+        rows = np.concatenate([s * N + c for s, c in enumerate(cells)]) if n_cells.sum() else np.empty(0, np.int64)
+        cell_group = np.repeat(np.arange(S), n_cells)
+        ti, P_post, g_track = self._track_candidates(kin)
+        need_scores = bool(np.any(self.budget >= 0))
+        g_cell = np.zeros(len(rows))
+        v_cell = np.zeros(len(rows))
+        if len(rows) and (need_scores or len(ti)):
+            lp = logp[rows]
+            p = probabilities(lp)
+            bounds = np.concatenate([[0], np.cumsum(n_cells)])
+            for s in range(S):  # each sensor has its own likelihood
+                lo, hi = bounds[s], bounds[s + 1]
+                if hi > lo:
+                    g_cell[lo:hi] = categorical_renyi_gain(p[lo:hi], lik[s])
+                    if need_scores:
+                        v_cell[lo:hi] = ternary_look_value(lp[lo:hi], lik[s], self.cost,
+                                                           np.full(hi - lo, self.gamma * J[s]))
+        track_group = self.tracks.sensor[ti]
+        v_track = np.zeros(len(ti))
+        if len(ti):
+            best = np.full(S, -np.inf)
+            np.maximum.at(best, cell_group, g_cell)
+            np.maximum.at(best, track_group, g_track)
+            c_obs = best[track_group] - g_track  # (6.22): loss of gain against the sensor's best look
+            v_track = track_look_value(self.tracks.P[ti], P_post, self.p.epsilon_km,
+                                       c_e=(1.0, 1.0), kappa=self.p.kappa, c_obs=c_obs)
+            keep = v_track > 0.0  # r1 < r0: one more measurement lowers the estimation risk
+            ti, track_group, v_track = ti[keep], track_group[keep], v_track[keep]
+        if need_scores:
+            group = np.concatenate([cell_group, track_group])
+            chosen = allocate(group, np.concatenate([v_cell, v_track]), self.budget, method=self.p.allocation,
+                              offset=k)
+            cell_chosen, track_chosen = chosen[:len(rows)], chosen[len(rows):]
+            bounds = np.concatenate([[0], np.cumsum(n_cells)])
+            new_want = []
+            for s in range(S):
+                w = np.zeros(len(fov_cells[s]), dtype=bool)
+                w[np.flatnonzero(want[s])[cell_chosen[bounds[s]:bounds[s + 1]]]] = True
+                new_want.append(w)
+            want, ti = new_want, ti[track_chosen]
+        return want, ti
+
+    # -- stage 6b ---------------------------------------------------------------------
+
+    def measure(self, obs_cells: list, track_looks: np.ndarray, obj_cells: np.ndarray, kin) -> Measurements:
+        """Range-bearing measurements of every object seen inside a looked cell."""
+        S, s = self.S, self.world.sensors
+        n = np.array([len(c) for c in obs_cells], dtype=np.int64)
+        look_sensor = np.concatenate([np.repeat(np.arange(S), n), self.tracks.sensor[track_looks]])
+        look_cell = np.concatenate([np.concatenate(obs_cells).astype(np.int64) if n.sum() else np.empty(0, np.int64),
+                                    self.tracks.cell[track_looks]])
+        look_kind = np.concatenate([np.full(n.sum(), SEARCH_LOOK, np.uint8), np.full(len(track_looks), TRACK_LOOK,
+                                                                                     np.uint8)])
+        self._track_looks = track_looks
+        self._search_looks = n
+        if not len(look_cell) or not len(obj_cells):
+            return Measurements.empty()
+        li, oi = objects_in_looks(look_cell, obj_cells)
+        taker = look_sensor[li]
+        ok = visible(kin.sensor_r[taker], kin.object_r[oi], s.max_range[taker], s.max_half_angle[taker],
+                     s.occulting_radius[taker])
+        li, oi, taker = li[ok], oi[ok], taker[ok]
+        sensor_r = kin.sensor_r[taker]
+        z = sample_measurements(kin.object_r[oi], sensor_r, self.sr[taker], self.sb[taker], self.rng)
+        return Measurements(taker=taker, kind=look_kind[li], cell=look_cell[li], object_index=oi, z=z,
+                            sensor_r=sensor_r)
+
+    # -- stage 9b ---------------------------------------------------------------------
+
+    def _meas_positions(self, m: Measurements, kin) -> tuple[np.ndarray, np.ndarray]:
+        """Inertial position of each measurement (M, 2) and its spread [km] (M,); an
+        angles-only one is placed at its looked cell's centroid range along the bearing."""
+        g = self.world.grid
+        centroid = fixed_to_inertial(g.centroids[m.cell], kin.theta)
+        d = np.hypot(*(centroid - m.sensor_r).T)
+        angles = ~np.isfinite(self.sr[m.taker])
+        rng_ = np.where(angles, d, m.z[:, 0])
+        u = np.stack([np.cos(m.z[:, 1]), np.sin(m.z[:, 1])], axis=1)
+        spread = np.where(angles, self.cell_depth[m.cell] + g.r_outer[m.cell] * (g.theta_end - g.theta_start)[m.cell],
+                          3.0 * np.where(angles, 0.0, self.sr[m.taker]) + 3.0 * self.sb[m.taker] * rng_)
+        return m.sensor_r + rng_[:, None] * u, spread
+
+    def update(self, m: Measurements, links: np.ndarray, decided: np.ndarray, decision: np.ndarray, kin,
+               t_s: float) -> TrackingStep:
+        """Associate, update, count misses, start and confirm tracks; returns the step's record."""
+        p, tr, N = self.p, self.tracks, self.N
+        T = len(tr)
+        associated = np.zeros(self.S, dtype=np.int64)
+        # deliveries: measurement r -> every sensor linked to its taker (itself included)
+        d_m, d_r = np.nonzero(links[m.taker]) if len(m) else (np.empty(0, np.int64), np.empty(0, np.int64))
+        hit_t = hit_d = np.empty(0, np.int64)
+        if T and len(d_m):
+            active = np.flatnonzero(tr.status != LOST)
+            mpos, spread = self._meas_positions(m, kin)
+            radius = 3.0 * np.sqrt(np.trace(tr.P[active][:, :2, :2], axis1=1, axis2=2)) + spread.max()
+            ci, di = candidate_pairs(tr.x[active, :2], radius, tr.sensor[active], mpos[d_m], d_r)
+            ti = active[ci]
+            mm = d_m[di]
+            z_hat, S_, _ = predict_measurement(tr.x[ti], tr.P[ti], m.sensor_r[mm], self.sr[m.taker[mm]],
+                                               self.sb[m.taker[mm]], self.ukf)
+            angles = ~np.isfinite(self.sr[m.taker[mm]])
+            d2 = mahalanobis2(innovation(m.z[mm], z_hat), S_, angles)
+            inside = d2 <= np.where(angles, self.gate[1], self.gate[2])
+            meas_miss = np.where(~np.isfinite(self.sr[m.taker[d_m]]), self.gate[1], self.gate[2])
+            hit_t, hit_d = gnn(ti[inside], di[inside], d2[inside], T, len(d_m), self.gate[2], meas_miss)
+        if len(hit_t):
+            mm = d_m[hit_d]
+            res = ukf_update(tr.x[hit_t], tr.P[hit_t], m.z[mm], m.sensor_r[mm], self.sr[m.taker[mm]],
+                             self.sb[m.taker[mm]], self.ukf)
+            tr.x[hit_t], tr.P[hit_t] = res.x, res.P
+            tr.hits[hit_t] += 1
+            tr.object_id[hit_t] = self.world.object_ids[m.object_index[mm]]
+            np.add.at(associated, d_r[hit_d], 1)
+        hit = np.zeros(T, dtype=bool)
+        hit[hit_t] = True
+        tr.misses[hit] = 0
+        looked = np.zeros(T, dtype=bool)
+        looked[self._track_looks] = True
+        if T and len(m):  # an own search look at a track's predicted cell looks at it too
+            own = np.unique(m.taker[m.kind == SEARCH_LOOK] * N + m.cell[m.kind == SEARCH_LOOK])
+            looked |= np.isin(tr.sensor * N + tr.cell, own)
+        missed = looked & ~hit & (tr.status != LOST)
+        tr.misses[missed] += 1
+        tr.status = np.where((tr.status != LOST) & (tr.misses >= p.miss_limit), LOST, tr.status).astype(np.uint8)
+        tr.status = confirm(tr.status, tr.hits, p.confirm_hits)
+        # new tentative tracks: own, unassociated measurements in cells the taker decided hold an object
+        used = np.zeros(len(d_m), dtype=bool)
+        used[hit_d] = True
+        new = (d_r == m.taker[d_m]) & ~used if len(d_m) else np.zeros(0, bool)
+        if new.any():
+            mm = d_m[new]
+            flat = m.taker[mm] * N + m.cell[mm]
+            occupied = decided.reshape(-1)[flat] & (decision.reshape(-1)[flat] > 0)
+            mm = mm[occupied]
+        else:
+            mm = np.empty(0, np.int64)
+        if len(mm):
+            mpos, _ = self._meas_positions(m, kin)
+            guess = np.hypot(*(mpos[mm] - m.sensor_r[mm]).T)
+            x0, P0 = initial_state(m.z[mm], m.sensor_r[mm], self.sr[m.taker[mm]], self.sb[m.taker[mm]],
+                                   range_guess=guess, range_sigma_guess=0.5 * self.cell_depth[m.cell[mm]],
+                                   velocity_sigma_frac=p.velocity_sigma_frac)
+            born = TrackTable.new(self.next_id, m.taker[mm], x0, P0, self.world.object_ids[m.object_index[mm]],
+                                  m.cell[mm], t_s)
+            self.next_id += len(mm)
+            tr = tr.append(born)
+        self.tracks = tr
+        return self._record(m, associated, kin)
+
+    def _record(self, m: Measurements, associated: np.ndarray, kin) -> TrackingStep:
+        tr = self.tracks
+        No = len(self.world.object_ids)
+        sq = np.full(len(tr), np.nan)
+        custody = np.zeros(No, dtype=bool)
+        has = (tr.object_id >= 0) & (tr.status != LOST)
+        if has.any():
+            idx = np.flatnonzero(has)
+            oi = self._obj_order[np.searchsorted(self._obj_sorted, tr.object_id[idx])]
+            e = tr.x[idx, :2] - kin.object_r[oi]
+            sq[idx] = np.einsum("ij,ij->i", e, e)
+            d2 = np.einsum("ij,ij->i", e, np.linalg.solve(tr.P[idx][:, :2, :2], e[:, :, None])[:, :, 0])
+            custody[oi[d2 <= CUSTODY_D2]] = True
+        track_looks = np.bincount(tr.sensor[self._track_looks], minlength=self.S) if len(self._track_looks) \
+            else np.zeros(self.S, np.int64)
+        return TrackingStep(tracks=tr.select(np.arange(len(tr))), measurements=m, search_looks=self._search_looks,
+                            track_looks=track_looks, associated=associated, custody=custody,
+                            position_sq_error=sq)
+
+
+class TrackingTotals:
+    """Per-step tracking series (T, S) and per-object custody counts of one run, for
+    ``SimulationResult.extra`` (flat in memory per object)."""
+
+    def __init__(self, n_steps: int, n_sensors: int, object_ids: np.ndarray):
+        No = len(object_ids)
+        self.object_ids = object_ids
+        self.track_looks = np.zeros((n_steps, n_sensors), dtype=np.int64)
+        self.search_looks = np.zeros((n_steps, n_sensors), dtype=np.int64)
+        self.n_tracks = np.zeros((n_steps, n_sensors), dtype=np.int64)
+        self.n_measurements = np.zeros(n_steps, dtype=np.int64)
+        self.rmse_km = np.full(n_steps, np.nan)
+        self.in_custody = np.zeros(n_steps, dtype=np.int64)
+        self.first_track_s = np.full(No, np.nan)
+        self.custody_steps = np.zeros(No, dtype=np.int64)
+        self.steps_since_first = np.zeros(No, dtype=np.int64)
+        self._n = 0
+
+    def add(self, k: int, t_s: float, step: TrackingStep) -> None:
+        tr = step.tracks
+        self.track_looks[k] = step.track_looks
+        self.search_looks[k] = step.search_looks
+        live = tr.status != LOST
+        self.n_tracks[k] = np.bincount(tr.sensor[live], minlength=self.n_tracks.shape[1])
+        self.n_measurements[k] = len(step.measurements)
+        ok = np.isfinite(step.position_sq_error) & (tr.status == CONFIRMED)
+        if ok.any():
+            self.rmse_km[k] = float(np.sqrt(step.position_sq_error[ok].mean()))
+        tracked = np.isin(self.object_ids, tr.object_id[live & (tr.object_id >= 0)])
+        first = tracked & np.isnan(self.first_track_s)
+        self.first_track_s[first] = t_s
+        since = ~np.isnan(self.first_track_s)
+        self.steps_since_first += since
+        self.custody_steps += step.custody & since
+        self.in_custody[k] = int(step.custody.sum())
+        self._n = k + 1
+
+    def as_dict(self) -> dict:
+        n = self._n
+        return {
+            "track_looks": self.track_looks[:n], "search_looks": self.search_looks[:n],
+            "n_tracks": self.n_tracks[:n], "n_measurements": self.n_measurements[:n], "rmse_km": self.rmse_km[:n],
+            "in_custody": self.in_custody[:n], "first_track_s": self.first_track_s,
+            "custody_steps": self.custody_steps, "steps_since_first_track": self.steps_since_first,
+        }
