@@ -1,4 +1,5 @@
-"""Association (ssa.track.association): one step of pre-gate, gate and exact GNN.
+"""Association (ssa.track.association): one step of pre-gate, gate and exact GNN; and
+the per-step look kernels beside it (ssa.track.values, ssa.track.allocation).
 
 Problem: 1e4 tracks and 1e4 measurements in 64 groups (sensors), ~156 of each per group,
 tracks uniform over a 500 km x 500 km box per group (mean spacing ~40 km), position
@@ -9,6 +10,11 @@ Baseline measured in the same run: the plain approach, a dense per-group cost ma
 every (track, measurement) of the group (the same reduced costs: d^2 - 2 gamma where
 gated, 0 = "not assigned" elsewhere) given to scipy's linear_sum_assignment, one call per
 group. Both give the same minimum total (checked).
+
+Look kernels: position_miss_probability on 1e4 covariances against
+ssa.core.estimation.uniform_miss_probability (method "exact", nested scipy quad per
+track, timed on 200 and scaled); allocate on 1e5 candidates in 64 groups against a
+plain loop over groups (argsort per group), with 64 and 4096 groups.
 """
 
 from __future__ import annotations
@@ -17,7 +23,10 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from benchmarks._timing import Result, best_time
+from ssa.core.estimation import uniform_miss_probability
+from ssa.track.allocation import allocate
 from ssa.track.association import candidate_pairs, gate_threshold, gnn, mahalanobis2
+from ssa.track.values import position_miss_probability
 
 NOTE = "2-core machine shared with other engineers: figures are noisy"
 
@@ -66,6 +75,55 @@ def _total(st, sm, tp, mp, s, gam, n_t, n_m):
     return d2.sum() + gam * (n_t - st.size) + gam * (n_m - sm.size)
 
 
+def _allocate_loop(group, score, budget):
+    chosen = np.zeros(group.size, dtype=bool)
+    for g in range(budget.size):
+        idx = np.flatnonzero(group == g)
+        chosen[idx[np.argsort(-score[idx], kind="stable")[: budget[g]]]] = True
+    return chosen
+
+
+def _look_kernels(quick: bool) -> list[Result]:
+    rng = np.random.default_rng(12)
+    n = 2000 if quick else 10_000
+    a = rng.normal(size=(n, 2, 2))
+    P = a @ np.swapaxes(a, 1, 2) + 0.01 * np.eye(2)
+    n_ref = 200
+    assert np.max(np.abs(position_miss_probability(P[:n_ref], 1.0) - uniform_miss_probability(P[:n_ref], 1.0))) < 1e-8
+    t_ref = best_time(lambda: uniform_miss_probability(P[:n_ref], 1.0), repeat=1, min_time=0.0) / n_ref
+    t_pmp = best_time(lambda: position_miss_probability(P, 1.0), repeat=3) / n
+    c = 20_000 if quick else 100_000
+    alloc = []
+    for g in (64, 4096):
+        group = rng.integers(0, g, c)
+        score = rng.normal(size=c)
+        budget = rng.integers(1, 20, g)
+        assert np.array_equal(allocate(group, score, budget), _allocate_loop(group, score, budget))
+        t_loop = best_time(lambda: _allocate_loop(group, score, budget), repeat=3)  # noqa: B023
+        t_alloc = best_time(lambda: allocate(group, score, budget), repeat=3)  # noqa: B023
+        alloc.append(
+            Result(
+                name=f"allocate (risk): {c} candidates, {g} groups",
+                value=t_alloc * 1e3,
+                unit="ms/call",
+                baseline=t_loop * 1e3,
+                baseline_name="loop over groups, argsort each",
+                note="same choice; " + NOTE,
+            )
+        )
+    return [
+        Result(
+            name=f"position_miss_probability: {n} tracks",
+            value=t_pmp * 1e6,
+            unit="us/track",
+            baseline=t_ref * 1e6,
+            baseline_name="core uniform_miss_probability exact (200 tracks, scaled)",
+            note="agree within 1e-8; " + NOTE,
+        ),
+        *alloc,
+    ]
+
+
 def run(quick: bool) -> list[Result]:
     rng = np.random.default_rng(11)
     n, n_groups = (2000, 16) if quick else (10_000, 64)
@@ -95,4 +153,5 @@ def run(quick: bool) -> list[Result]:
         ),
         Result(name=f"  candidate_pairs (cKDTree): {size}", value=t_pre * 1e3, unit="ms/call"),
         Result(name=f"  gnn (components + LSA): {size}", value=t_gnn * 1e3, unit="ms/call"),
+        *_look_kernels(quick),
     ]

@@ -44,8 +44,10 @@ def allocate(group, score, budget, method: str = "risk", offset: int = 0) -> np.
     than take a look of negative value, drop the candidates with score <= 0 first
     (tests/track/test_allocation.py checks both statements by enumerating every subset).
 
-    Vectorised: one lexsort by (group, -score, index), the rank within the group from
-    a searchsorted on the sorted groups; no loop over candidates or groups.
+    Vectorised: candidates ordered by (group, -score, index) -- an argsort of -score
+    (ties re-ordered by index, only when there are ties), then a stable argsort by
+    group -- the rank within the group from a searchsorted on the sorted groups; no loop
+    over candidates or groups.
     """
     g = np.asarray(group)
     c = g.shape[0] if g.ndim == 1 else -1
@@ -74,9 +76,10 @@ def allocate(group, score, budget, method: str = "risk", offset: int = 0) -> np.
         return chosen
     idx = np.arange(c)
     if method == "risk":
-        order = np.lexsort((idx, -s, g))
+        order = _by_score(s)  # descending score, ties to the lowest index
+        order = order[_stable_argsort(g[order], b.shape[0])]
     else:
-        order = np.argsort(g, kind="stable")  # candidate (index) order within each group
+        order = _stable_argsort(g, b.shape[0])  # candidate (index) order within each group
     gs = g[order]
     start = np.searchsorted(gs, gs, side="left")
     rank = idx - start  # position of order[k] within its group
@@ -91,3 +94,22 @@ def allocate(group, score, budget, method: str = "risk", offset: int = 0) -> np.
         take = unlimited | (bg >= n_g) | ((rank - first) % n_g < bg)
     chosen[order] = take
     return chosen
+
+
+def _by_score(s):
+    """Indices by descending score, equal scores by ascending index (what a stable sort
+    gives) from an unstable quicksort of -s, with a lexsort only where scores tie."""
+    o = np.argsort(-s)
+    v = s[o]
+    if v.size > 1 and np.any(v[1:] == v[:-1]):
+        o = np.lexsort((np.arange(s.size), -s))
+    return o
+
+
+def _stable_argsort(g, n_groups):
+    """Stable argsort of group indices in [0, n_groups): int16 (radix sort) when it fits."""
+    if n_groups <= np.iinfo(np.int16).max:
+        g = g.astype(np.int16)
+    elif n_groups <= np.iinfo(np.int32).max:
+        g = g.astype(np.int32)
+    return np.argsort(g, kind="stable")
