@@ -156,7 +156,9 @@ def gnn(ti, mi, cost, n_tracks: int, n_meas: int, miss_cost, meas_miss_cost=None
     (n_meas,); default: the scalar ``miss_cost``). The standard choice is the gate
     threshold gamma on each side: a pair inside the gate (cost <= gamma) then costs less
     than the 2 gamma of leaving both its track and measurement unassigned, so it is only
-    ever left out for a cheaper competing pair. Equivalently A minimises the sum of the
+    ever left out for a cheaper competing pair. With sensors of different dof (radar 2,
+    angles-only 1) pass per-element arrays, gamma of each track's and each measurement's
+    sensor (a component never spans two groups, so each sees one gamma). Equivalently A minimises the sum of the
     reduced costs r = cost - a_t - b_m over matchings; pairs with r >= 0 are never worth
     taking (ties -> unassigned) and are dropped first.
 
