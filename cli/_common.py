@@ -45,3 +45,28 @@ def as_flags(names: dict[str, str]):
         if m and m.group(1) in names:
             raise InputError(names[m.group(1)] + text[m.end():]) from None
         raise
+
+
+def add_set(p) -> None:
+    """``--set PATH=VALUE`` (repeatable): a scenario value replaced at a dotted path."""
+    p.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
+                   help="override a scenario value, e.g. --set tracking.enabled=true or --set "
+                   "'sensors[0].measurement.range_sigma_km=inf'; VALUE is read as TOML (a bare word as text); "
+                   "repeatable")
+
+
+def parse_sets(items) -> dict:
+    """``["a.b=1", ...]`` -> ``{"a.b": 1, ...}``, each value read as a TOML value."""
+    import tomllib
+
+    out = {}
+    for item in items:
+        path, sep, text = item.partition("=")
+        if not sep or not path.strip():
+            raise InputError(f"--set: {item!r}: expected PATH=VALUE, e.g. tracking.enabled=true")
+        try:
+            value = tomllib.loads(f"v = {text.strip()}")["v"]
+        except tomllib.TOMLDecodeError:
+            value = text.strip()
+        out[path.strip()] = value
+    return out

@@ -10,7 +10,7 @@ import threading
 import warnings
 from pathlib import Path
 
-from cli._common import add_overwrite
+from cli._common import add_overwrite, add_set, parse_sets
 from ssa.errors import InputError
 from ssa.io.files import check_output_file
 
@@ -33,6 +33,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--step", type=float, metavar="S", help="override simulation.step_s [s]")
     p.add_argument("--no-record", action="store_true", help="run without writing a recording")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar and no summary")
+    add_set(p)
     add_overwrite(p)
     p.set_defaults(func=run)
 
@@ -71,7 +72,7 @@ def _output_path(args, source: str) -> Path | None:
 def run(args) -> int:
     from ssa.sim.build import build_world
     from ssa.sim.run import record_world
-    from ssa.scenario import load_scenario
+    from ssa.scenario import load_scenario, scenario_with
     from ssa.sim.loop import simulate
     from ssa.sim.summary import format_summary
 
@@ -81,6 +82,7 @@ def run(args) -> int:
         warnings.simplefilter("always")
         source = args.builtin or args.scenario or DEFAULT_SCENARIO
         scenario = load_scenario(source)
+        scenario = scenario_with(scenario, parse_sets(args.set))
         scenario = scenario.with_overrides(duration_s=args.duration, step_s=args.step, seed=args.seed)
     for w in caught:
         print(f"ssa-sim: warning: {w.message}", file=sys.stderr)
