@@ -32,7 +32,7 @@ import numpy as np
 from ._parallel import run_kernel
 from .constants import MU_EARTH
 
-__all__ = ["CHECK_TOL", "propagate_states", "stumpff"]
+__all__ = ["CHECK_TOL", "propagate_components", "propagate_states", "stumpff"]
 
 CHECK_TOL = 1e-9
 """Relative size of the fast path's last Newton step above which a state is redone."""
@@ -77,14 +77,16 @@ def _lagrange(x, y, u, w, r0, sig0, alpha, sqmu, chi, c2, c3):
     """State at universal anomaly chi (with its c2, c3) from (x, y, u, w) at r0."""
     chi2 = chi * chi
     psi = alpha * chi2
-    f = 1.0 - chi2 * c2 / r0
+    inv_r0 = 1.0 / r0
+    f = 1.0 - chi2 * c2 * inv_r0
     # g = dt - chi^3 c3 / sqrt(mu), written with the converged chi (no cancellation with dt)
     g = (r0 * chi * (1.0 - psi * c3) + sig0 * chi2 * c2) / sqmu
     rx = f * x + g * u
     ry = f * y + g * w
     r = math.sqrt(rx * rx + ry * ry)
-    fd = sqmu * chi * (psi * c3 - 1.0) / (r * r0)
-    gd = 1.0 - chi2 * c2 / r
+    inv_r = 1.0 / r
+    fd = sqmu * chi * (psi * c3 - 1.0) * inv_r * inv_r0
+    gd = 1.0 - chi2 * c2 * inv_r
     return rx, ry, fd * x + gd * u, fd * y + gd * w
 
 
@@ -102,6 +104,8 @@ def _kepler_fun(chi, r0, sig0, alpha, c2, c3):
 def fast_kernel(rv, dt, mu, out, bad):
     """Fast path for rv (4, P) rows x, y, vx, vy; dt (P,); out (4, P); bad (P,) bool."""
     sqmu = math.sqrt(mu)
+    isqmu = 1.0 / sqmu
+    imu = 1.0 / mu
     for i in numba.prange(rv.shape[1]):
         x = rv[0, i]
         y = rv[1, i]
@@ -109,14 +113,15 @@ def fast_kernel(rv, dt, mu, out, bad):
         w = rv[3, i]
         t = dt[i]
         r0 = math.sqrt(x * x + y * y)
-        rdot = (x * u + y * w) / r0
-        sig0 = r0 * rdot / sqmu
+        ir = 1.0 / r0
+        rdot = (x * u + y * w) * ir
+        sig0 = r0 * rdot * isqmu
         v2 = u * u + w * w
-        alpha = 2.0 / r0 - v2 / mu
+        alpha = 2.0 * ir - v2 * imu
         # chi(t) Taylor: dchi/dt = sqrt(mu)/r, so chi' = s/r0, chi'' = -s rdot/r0^2,
         # chi''' = s (2 rdot^2 / r0^3 - rddot / r0^2), rddot = (v^2 - rdot^2)/r0 - mu/r0^2
-        rdd = (v2 - rdot * rdot) / r0 - mu / (r0 * r0)
-        chi = sqmu * t / r0 * (1.0 + t * (-0.5 * rdot / r0 + t * (2.0 * rdot * rdot / r0 - rdd) / (6.0 * r0)))
+        rdd = ((v2 - rdot * rdot) - mu * ir) * ir
+        chi = sqmu * t * ir * (1.0 + t * ir * (-0.5 * rdot + t * (2.0 * rdot * rdot * ir - rdd) * (1.0 / 6.0)))
         st = sqmu * t
         step = 0.0
         for _ in range(3):
@@ -127,11 +132,12 @@ def fast_kernel(rv, dt, mu, out, bad):
         psi = alpha * chi * chi
         c2, c3 = stumpff_series(psi)
         ax, ay, bx, by = _lagrange(x, y, u, w, r0, sig0, alpha, sqmu, chi, c2, c3)
-        out[0, i] = ax
-        out[1, i] = ay
-        out[2, i] = bx
-        out[3, i] = by
         ok = (abs(psi) <= 1.0) & (abs(step) <= CHECK_TOL * abs(chi) + 1e-300) & (abs(ax + ay + bx + by) < math.inf)
+        # a flagged state keeps its input, so that out may be rv itself (in place)
+        out[0, i] = ax if ok else x
+        out[1, i] = ay if ok else y
+        out[2, i] = bx if ok else u
+        out[3, i] = by if ok else w
         bad[i] = not ok
 
 
@@ -217,12 +223,13 @@ def _stumpff_scalar(psi):
     return stumpff_closed(psi)
 
 
-def propagate_components(rv: np.ndarray, dt: np.ndarray, mu: float = MU_EARTH) -> np.ndarray:
+def propagate_components(rv: np.ndarray, dt: np.ndarray, mu: float = MU_EARTH, out=None) -> np.ndarray:
     """Unchecked core of :func:`propagate_states`: rv (4, P) C-contiguous rows x, y, vx, vy
     [km, km/s], dt (P,) [s] -> (4, P). For callers that already hold component-major
-    arrays of valid states (the UKF's sigma points)."""
+    arrays of valid states (the UKF's sigma points). ``out``: a (4, P) float64
+    C-contiguous buffer to write into, which may be ``rv`` itself (in place)."""
     n = rv.shape[1]
-    out = np.empty_like(rv)
+    out = np.empty_like(rv) if out is None else out
     bad = np.empty(n, dtype=np.bool_)
     if n:
         run_kernel(fast_kernel, n, rv, dt, float(mu), out, bad)

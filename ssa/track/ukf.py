@@ -29,6 +29,7 @@ thread below ``PARALLEL_MIN`` work elements.
 from __future__ import annotations
 
 import math
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import numba
@@ -44,8 +45,11 @@ __all__ = [
 
 N_STATE = 4
 N_SIGMA = 2 * N_STATE + 1
-PARALLEL_MIN = 8192
-"""Below this many work elements (tracks x sigma points) a kernel runs on one thread."""
+PARALLEL_MIN = 2**18
+"""Below this many work elements (tracks x 9 sigma points, about 29,000 tracks) a filter
+step runs on one thread. Higher than ``orbits``' 8192: a step launches six parallel
+regions, and on this 2-core machine shared with other processes 1e4 tracks took
+6 ms on one thread against 34-40 ms on two (benchmarks/bench_tracking.py)."""
 
 _JIT_INLINE = dict(inline="always", error_model="numpy", fastmath=False)
 _JIT_KERNEL = dict(parallel=True, error_model="numpy", fastmath=False, cache=True)
@@ -126,19 +130,57 @@ def process_noise(dt, q: float) -> np.ndarray:
     return Q
 
 
-def _run(kernel, n_work, *args):
+@contextmanager
+def _threads(n_work):
+    """One numba thread for the block when ``n_work`` < ``PARALLEL_MIN`` (also for the
+    propagation kernels of ``orbits.twobody`` called inside it)."""
     if n_work >= PARALLEL_MIN:
-        kernel(*args)
+        yield
         return
     prev = numba.get_num_threads()
     numba.set_num_threads(1)
     try:
-        kernel(*args)
+        yield
     finally:
         numba.set_num_threads(prev)
 
 
+def _run(kernel, n_work, *args):
+    with _threads(n_work):
+        kernel(*args)
+
+
 # ------------------------------------------------------------------ numba kernels
+# fdlibm s_atan.c: atan(t) = t - t (s1 + s2) for |t| < 7/16, within 1 ulp
+_AT = (
+    3.33333333333329318027e-01, -1.99999999998764832476e-01, 1.42857142725034663711e-01,
+    -1.11111104054623557880e-01, 9.09088713343650656196e-02, -7.69187620504482999495e-02,
+    6.66107313738753120669e-02, -5.83357013379057348645e-02, 4.97687799461593236017e-02,
+    -3.65315727442169155270e-02, 1.62858201153657823623e-02,
+)
+ATAN_SMALL = 0.4375
+
+
+@numba.njit(**_JIT_INLINE)
+def atan_small(t):
+    """atan(t) for |t| < 7/16 (fdlibm's polynomial; no libm call)."""
+    z = t * t
+    w = z * z
+    s1 = z * (_AT[0] + w * (_AT[2] + w * (_AT[4] + w * (_AT[6] + w * (_AT[8] + w * _AT[10])))))
+    s2 = w * (_AT[1] + w * (_AT[3] + w * (_AT[5] + w * (_AT[7] + w * _AT[9]))))
+    return t - t * (s1 + s2)
+
+
+@numba.njit(**_JIT_INLINE)
+def angle_between(c, d):
+    """atan2(c, d) in (-pi, pi]: the polynomial when d > 0 and |c| < 7/16 d (angles
+    under 23.6 deg, the usual sigma-point spread), libm's atan2 otherwise."""
+    if d > 0.0 and abs(c) < ATAN_SMALL * d:
+        return atan_small(c / d)
+    a = math.atan2(c, d)
+    return math.pi if a == -math.pi else a
+
+
 @numba.njit(**_JIT_INLINE)
 def chol4(P, t):
     """Lower Cholesky factor of P[t] (4, 4) from its lower triangle: 10 entries and ok."""
@@ -263,8 +305,7 @@ def measurement_kernel(x, P, sensor, sr, sb, c, wm, wc, zhat, S, Pxz, bad):
             dy = py - sy
             rho = math.sqrt(dx * dx + dy * dy)
             # bearing residual to the mean direction, in (-pi, pi]: atan2 of the rotated vector
-            db = math.atan2(dy * cb - dx * snb, dx * cb + dy * snb)
-            db = math.pi if db == -math.pi else db
+            db = angle_between(dy * cb - dx * snb, dx * cb + dy * snb)
             dr = rho - rho_m
             s00 += wc[j] * dr * dr
             s01 += wc[j] * dr * db
@@ -376,13 +417,14 @@ def ukf_predict(x, P, dt, params: UKFParams = UKFParams()) -> tuple[np.ndarray, 
         raise ValueError("dt must be finite [s]")
     sig = np.empty((N_STATE, N_SIGMA * T))
     bad = np.empty(T, dtype=np.bool_)
-    _run(sigma_kernel, T * N_SIGMA, x, P, _sigmas(params), sig, bad)
-    _not_pd(bad)
-    prop = propagate_components(sig, np.repeat(dt, N_SIGMA), params.mu)
     wm, wc = weights(params)
     x_pred = np.empty_like(x)
     P_pred = np.empty_like(P)
-    _run(state_ut_kernel, T * N_SIGMA, prop, wm, wc, dt, float(params.q), x_pred, P_pred)
+    with _threads(T * N_SIGMA):
+        sigma_kernel(x, P, _sigmas(params), sig, bad)
+        _not_pd(bad)
+        prop = propagate_components(sig, np.repeat(dt, N_SIGMA), params.mu, out=sig)  # in place
+        state_ut_kernel(prop, wm, wc, dt, float(params.q), x_pred, P_pred)
     return x_pred, P_pred
 
 

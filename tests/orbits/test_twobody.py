@@ -10,7 +10,7 @@ from scipy.integrate import solve_ivp
 from orbits.constants import MU_EARTH, R_GEO
 from orbits.elements import elements_to_state
 from orbits.population import OrbitPopulation
-from orbits.twobody import propagate_states, stumpff
+from orbits.twobody import propagate_components, propagate_states, stumpff
 
 
 def _two_body(t, y):
@@ -166,3 +166,16 @@ def test_rejects_bad_input(r, v, dt, match):
 def test_rejects_bad_mu():
     with pytest.raises(ValueError, match="mu"):
         propagate_states([[7000.0, 0.0]], [[0.0, 7.5]], 1.0, mu=0.0)
+
+
+def test_propagate_components_in_place_including_the_robust_path():
+    """out=rv: fast-path states and flagged ones (a long dt, redone by the bracketed
+    solver from the input kept in place) equal the out-of-place result."""
+    r0, v0 = ELLIPSES["e=0.9"][0]
+    r1, v1 = ELLIPSES["LEO"][0]
+    rv = np.ascontiguousarray(np.array([[*r0, *v0], [*r1, *v1]]).T)
+    dt = np.array([60.0, 123_456.0])  # the second is far beyond the fast path
+    ref = propagate_components(rv, dt)
+    buf = rv.copy()
+    assert propagate_components(buf, dt, out=buf) is buf
+    np.testing.assert_array_equal(buf, ref)

@@ -11,7 +11,8 @@ from orbits.ground import GroundSites
 from orbits.twobody import propagate_states
 from ssa.track.measurement import OPTICAL, RADAR, range_bearing, sample_measurements, wrap_angle
 from ssa.track.ukf import (
-    UKFParams, innovation, predict_measurement, process_noise, sigma_points, ukf_predict, ukf_update, weights,
+    UKFParams, angle_between, atan_small, innovation, predict_measurement, process_noise, sigma_points, ukf_predict,
+    ukf_update, weights,
 )
 
 PARAMS = UKFParams(alpha=1.0, beta=2.0, kappa=0.0, q=1e-10)
@@ -208,3 +209,11 @@ def test_rejects_bad_input():
         ukf_update(x, P, np.zeros((1, 2)), np.zeros((1, 2)), 0.05, np.inf)
     with pytest.raises(ValueError, match="alpha"):
         UKFParams(alpha=0.0)
+
+
+def test_small_angle_atan_matches_numpy():
+    t = np.linspace(-0.4374, 0.4374, 2001)
+    got = np.array([atan_small(v) for v in t])
+    np.testing.assert_allclose(got, np.arctan(t), rtol=4.5e-16, atol=1e-300)
+    for c, d in [(1.0, 1.0), (0.1, -1.0), (-0.3, 1.0), (0.0, -1.0), (-1e-300, -1.0)]:
+        assert angle_between(c, d) == pytest.approx(np.arctan2(c, d) if np.arctan2(c, d) != -np.pi else np.pi, rel=4.5e-16)
