@@ -196,7 +196,7 @@ class Tracker:
                                                                                      np.uint8)])
         self._track_looks = track_looks
         self._search_looks = n
-        if not len(look_cell) or not len(obj_cells):
+        if not self.p.enabled or not len(look_cell) or not len(obj_cells):  # a budget alone measures nothing
             return Measurements.empty()
         li, oi = objects_in_looks(look_cell, obj_cells)
         taker = look_sensor[li]

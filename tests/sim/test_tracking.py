@@ -1,0 +1,194 @@
+"""Search and track in the loop: invariants, the recording, the occupancy moves, budgets,
+and the seed's system left untouched when tracking is off."""
+
+from __future__ import annotations
+
+import hashlib
+import math
+
+import numpy as np
+import pytest
+from mcap.reader import make_reader
+from mcap_protobuf.decoder import DecoderFactory
+
+from ssa.core.belief import log_belief, probabilities
+from ssa.io.writer import Recorder
+from ssa.scenario import load_scenario, scenario_with
+from ssa.sim.build import build_world
+from ssa.sim.loop import Simulation, simulate
+from ssa.track.tracks import CONFIRMED, LOST, TENTATIVE, TrackTable
+
+TWO_HOURS = {"simulation.duration_s": 7200.0}
+
+
+def _world(name="leo-meo-mix", **over):
+    return build_world(scenario_with(load_scenario(name), {**TWO_HOURS, **over}), command_line="test")
+
+
+def _record(tmp_path, world, run, name="r.mcap"):
+    path = tmp_path / name
+    with Recorder(path, run, flush_seconds=None) as rec:
+        res = simulate(world, record=rec)
+        rec.close(outcomes=res.outcomes)
+    return path, res
+
+
+def _messages(path):
+    """topic -> list of raw message bytes, read with the plain mcap reader."""
+    out = {}
+    with open(path, "rb") as fh:
+        for _, channel, msg in make_reader(fh).iter_messages():
+            out.setdefault(channel.topic, []).append(msg.data)
+    return out
+
+
+@pytest.fixture(scope="module")
+def tracked(tmp_path_factory):
+    world, run = _world(**{"tracking.enabled": True})
+    path, res = _record(tmp_path_factory.mktemp("trk"), world, run)
+    return world, path, res
+
+
+def test_tracking_off_changes_nothing(tmp_path):
+    """A [tracking] table that turns nothing on gives the same messages as no table, and no
+    tracking channel (the metadata's scenario text is the only difference)."""
+    w0, r0 = _world()
+    w1, r1 = _world(**{"tracking.enabled": False})
+    assert w0.tracking is None and w1.tracking is None
+    m0 = _messages(_record(tmp_path, w0, r0, "a.mcap")[0])
+    m1 = _messages(_record(tmp_path, w1, r1, "b.mcap")[0])
+    assert set(m0) == set(m1) and "/ssa/tracks" not in m0 and "/ssa/measurements" not in m0
+    for topic in m0:
+        if topic != "/ssa/summary":
+            assert m0[topic] == m1[topic], topic
+
+
+def test_recording_has_tracking_topics(tracked):
+    world, path, res = tracked
+    S = len(world.sensors)
+    n_tracks = 0
+    with open(path, "rb") as fh:
+        reader = make_reader(fh, decoder_factories=[DecoderFactory()])
+        steps = {"/ssa/tracks": 0, "/ssa/measurements": 0}
+        for _, ch, _, msg in reader.iter_decoded_messages(topics=list(steps)):
+            steps[ch.topic] += 1
+            assert len(msg.sensors) == S
+            if ch.topic == "/ssa/tracks":
+                assert len(np.frombuffer(msg.custody, "u1")) == len(world.object_ids)
+                for s in msg.sensors:
+                    ids = np.frombuffer(s.track_ids, "<i4")
+                    T = len(ids)
+                    n_tracks += T
+                    assert len(np.unique(ids)) == T
+                    assert set(np.frombuffer(s.status, "u1")) <= {TENTATIVE, CONFIRMED, LOST}
+                    assert np.frombuffer(s.state, "<f8").size == 4 * T
+                    P = np.frombuffer(s.covariance, "<f8").reshape(T, 4, 4)
+                    assert np.allclose(P, np.swapaxes(P, 1, 2))
+                    assert np.all(np.linalg.eigvalsh(P) > 0)
+            else:
+                for s in msg.sensors:
+                    M = len(np.frombuffer(s.cells, "<i4"))
+                    assert len(np.frombuffer(s.bearing_rad, "<f8")) == M
+                    b = np.frombuffer(s.bearing_rad, "<f8")
+                    assert np.all((b > -math.pi - 1e-12) & (b <= math.pi + 1e-12))
+                    r = np.frombuffer(s.range_km, "<f8")
+                    assert np.all(np.isnan(r)) if math.isinf(s.range_sigma_km) else np.all(r > 0)
+    assert steps["/ssa/tracks"] == steps["/ssa/measurements"] == res.n_steps
+    assert n_tracks > 0
+
+
+def test_same_seed_same_tracking_recording(tracked, tmp_path):
+    world, path, _ = tracked
+    _, run = _world(**{"tracking.enabled": True})
+    again, _ = _record(tmp_path, world, run)
+    a, b = _messages(path), _messages(again)
+    for topic in ("/ssa/tracks", "/ssa/measurements", "/ssa/decisions", "/ssa/belief"):
+        assert hashlib.sha256(b"".join(a[topic])).digest() == hashlib.sha256(b"".join(b[topic])).digest()
+
+
+def test_tracks_follow_their_objects(tracked):
+    """Confirmed tracks sit within a few km of their object (radar noise: 50 m, 0.5 mrad)."""
+    _, _, res = tracked
+    rmse = res.extra["tracking"]["rmse_km"]
+    assert np.isfinite(rmse).sum() > 10
+    assert np.nanmedian(rmse) < 50.0
+
+
+@pytest.mark.parametrize("budget", [1, 2, 5])
+def test_budget_bounds_every_sensor_every_step(budget):
+    world, _ = _world(**{"tracking.enabled": True, "tracking.looks_per_step": budget})
+    res = simulate(world)
+    tr = res.extra["tracking"]
+    looks = tr["search_looks"] + tr["track_looks"]
+    assert looks.max() <= budget
+    assert np.array_equal(tr["search_looks"], res.metrics["n_obs_step"].astype(np.int64))
+    assert looks.sum() > 0
+
+
+@pytest.mark.parametrize("allocation", ["risk", "round-robin"])
+def test_budget_without_tracking(allocation):
+    """A budget alone limits the search looks; no track is started."""
+    world, _ = _world(**{"tracking.looks_per_step": 3, "tracking.allocation": allocation})
+    assert world.tracking is not None and not world.tracking.enabled
+    res = simulate(world)
+    assert res.metrics["n_obs_step"].max() <= 3
+    assert res.extra["tracking"]["n_tracks"].sum() == 0
+
+
+def _fake_track(sim, sensor, cell, status=CONFIRMED):
+    """A track of ``sensor`` standing at the centroid of ``cell`` at t = 0 (moves with the
+    inertial frame, so the Earth-fixed cell it is predicted in changes as the Earth turns)."""
+    w = sim.world
+    r = w.grid.centroids[cell][None, :]
+    speed = math.sqrt(398600.4418 / np.hypot(*r[0]))
+    v = np.array([[-r[0, 1], r[0, 0]]]) / np.hypot(*r[0]) * speed
+    tr = TrackTable.new(1, np.array([sensor]), np.hstack([r, v]), np.eye(4)[None] * 1e-6, np.array([-1]),
+                        np.array([cell]), 0.0)
+    tr.status[:] = status
+    tr.hits[:] = 10
+    return tr
+
+
+def test_confirmed_track_carries_occupancy_and_leaves_the_prior():
+    world, _ = _world(**{"tracking.enabled": True, "simulation.step_s": 600.0})
+    sim = Simulation(world)
+    sim.step()
+    N, K = sim.N, sim.K
+    cell = int(np.flatnonzero(world.grid.r_inner < 8000.0)[0])  # a LEO ring cell: it leaves in 600 s
+    sim.tracker.tracks = _fake_track(sim, 0, cell)
+    marked = np.log(np.array([0.01, 0.98, 0.01]))
+    sim.logp[cell] = marked
+    kin = sim.propagate(sim.k * world.step_s)
+    changed = sim.tracker.predict(kin, sim.logp, sim.k)
+    new_cell = int(sim.tracker.tracks.cell[0])
+    assert new_cell != cell and new_cell >= 0
+    assert set(changed.tolist()) == {cell, new_cell}
+    assert np.allclose(probabilities(sim.logp[new_cell][None])[0], np.exp(marked))
+    assert np.allclose(sim.logp[cell], log_belief(world.prior)[cell])
+
+
+def test_lost_confirmed_track_reopens_its_cell():
+    world, _ = _world(**{"tracking.enabled": True})
+    sim = Simulation(world)
+    sim.step()
+    cell = 5
+    tr = _fake_track(sim, 1, cell, status=LOST)
+    sim.tracker.tracks = tr
+    sim.logp[world.grid.n_cells + cell] = np.log(np.array([0.01, 0.01, 0.98]))
+    kin = sim.propagate(sim.k * world.step_s)
+    changed = sim.tracker.predict(kin, sim.logp, sim.k)
+    assert len(sim.tracker.tracks) == 0
+    assert changed.tolist() == [world.grid.n_cells + cell]
+    assert np.allclose(sim.logp[world.grid.n_cells + cell], log_belief(world.prior)[cell])
+
+
+def test_tentative_track_moves_nothing():
+    world, _ = _world(**{"tracking.enabled": True, "simulation.step_s": 600.0})
+    sim = Simulation(world)
+    sim.step()
+    cell = int(np.flatnonzero(world.grid.r_inner < 8000.0)[0])
+    sim.tracker.tracks = _fake_track(sim, 0, cell, status=TENTATIVE)
+    before = sim.logp.copy()
+    kin = sim.propagate(sim.k * world.step_s)
+    assert len(sim.tracker.predict(kin, sim.logp, sim.k)) == 0
+    assert np.array_equal(before, sim.logp)
