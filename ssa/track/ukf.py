@@ -38,10 +38,8 @@ import numpy as np
 from orbits.constants import MU_EARTH
 from orbits.twobody import propagate_components
 
-__all__ = [
-    "N_STATE", "PARALLEL_MIN", "UKFParams", "UpdateResult", "innovation", "predict_measurement",
-    "process_noise", "sigma_points", "ukf_predict", "ukf_update", "weights",
-]
+__all__ = ["N_STATE", "PARALLEL_MIN", "UKFParams", "UpdateResult", "innovation", "predict_measurement",
+           "process_noise", "sigma_points", "ukf_predict", "ukf_update", "weights"]
 
 N_STATE = 4
 N_SIGMA = 2 * N_STATE + 1
@@ -382,8 +380,11 @@ def _not_pd(bad):
 
 
 def _per_track(name, a, t, shape=()):
-    a = np.ascontiguousarray(np.broadcast_to(np.asarray(a, dtype=np.float64), (t,) + shape))
-    return a
+    a = np.asarray(a, dtype=np.float64)
+    try:
+        return np.ascontiguousarray(np.broadcast_to(a, (t,) + shape))
+    except ValueError:
+        raise ValueError(f"{name} must have shape {(t,) + shape} or broadcast to it; got {a.shape}") from None
 
 
 def _sigmas(params):

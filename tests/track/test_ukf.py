@@ -217,3 +217,39 @@ def test_small_angle_atan_matches_numpy():
     np.testing.assert_allclose(got, np.arctan(t), rtol=4.5e-16, atol=1e-300)
     for c, d in [(1.0, 1.0), (0.1, -1.0), (-0.3, 1.0), (0.0, -1.0), (-1e-300, -1.0)]:
         assert angle_between(c, d) == pytest.approx(np.arctan2(c, d) if np.arctan2(c, d) != -np.pi else np.pi, rel=4.5e-16)
+
+
+# ---------------------------------------------------------------- ssa.track.measurement
+def test_wrap_angle_range():
+    a = np.array([-3 * np.pi, -np.pi, -np.pi + 1e-9, 0.0, np.pi, 3 * np.pi, 7.0, -7.0])
+    w = wrap_angle(a)
+    assert np.all((w > -np.pi) & (w <= np.pi))
+    np.testing.assert_allclose(np.cos(w), np.cos(a), atol=1e-15)
+    np.testing.assert_allclose(np.sin(w), np.sin(a), atol=1e-14)
+    assert wrap_angle(-np.pi) == np.pi and isinstance(wrap_angle(1.0), float)
+
+
+def test_sample_measurements_noise_statistics():
+    rng = np.random.default_rng(8)
+    m = 20_000
+    obj = np.tile([7000.0, 100.0], (m, 1))
+    site = np.tile([6378.0, 0.0], (m, 1))
+    true = range_bearing(obj, site)
+    sr = np.where(np.arange(m) < m // 2, RADAR.sigma_range_km, OPTICAL.sigma_range_km)
+    z = sample_measurements(obj, site, sr, RADAR.sigma_bearing_rad, rng)
+    radar = slice(0, m // 2)
+    dr = z[radar, 0] - true[radar, 0]
+    db = wrap_angle(z[:, 1] - true[:, 1])
+    assert abs(dr.mean()) < 4 * RADAR.sigma_range_km / np.sqrt(m / 2)
+    assert dr.std() == pytest.approx(RADAR.sigma_range_km, rel=0.03)
+    assert db.std() == pytest.approx(RADAR.sigma_bearing_rad, rel=0.03)
+    assert np.isnan(z[m // 2 :, 0]).all() and not np.isnan(z[radar, 0]).any()
+    with pytest.raises(ValueError, match="sigma_bearing"):
+        sample_measurements(obj[:1], site[:1], 0.05, np.inf, rng)
+    with pytest.raises(ValueError, match="sigma_range"):
+        sample_measurements(obj[:1], site[:1], -1.0, 1e-3, rng)
+
+
+def test_default_noise_constants():
+    assert RADAR == (0.05, 5e-4) and OPTICAL.sigma_range_km == np.inf and OPTICAL.sigma_bearing_rad == 2e-5
+    np.testing.assert_allclose(range_bearing(np.array([3.0, 4.0, 0.0, 0.0]), np.zeros(2)), [5.0, np.arctan2(4, 3)])
