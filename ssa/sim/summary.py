@@ -92,12 +92,39 @@ def format_summary(world, result) -> str:
             lines.append(f"GEO objects decided correctly by every sensor that observed their cell: {good}/{len(geo_ok)}")
         if off:
             good = sum(1 for s in off if s.final_observers and len(s.final_correct) == len(s.final_observers))
+            words = TRANSITION_WORDS.get(world.transition, world.transition + " transition")
+            if world.tracking is not None and world.tracking.enabled:
+                words = f"{world.transition} transition with tracks carrying their objects' occupancy"
             lines.append(f"off-GEO objects decided correctly at their final cell by every observer: {good}/{len(off)}"
-                         f" ({TRANSITION_WORDS.get(world.transition, world.transition + ' transition')})")
+                         f" ({words})")
+    lines += _tracking_lines(world, result)
     if int(result.shared_cells.max(initial=0)):
         lines.append(f"cells shared by several objects: up to {int(result.shared_cells.max())} at a step "
                      f"({int((result.shared_cells > 0).sum())} steps); the lowest object id sets the cell's state")
     return "\n".join(lines)
+
+
+def _tracking_lines(world, result) -> list[str]:
+    """Search and track, when it ran: looks, tracks, custody, position error."""
+    tr = result.extra.get("tracking")
+    if tr is None or not result.n_steps:
+        return []
+    budget = world.tracking.budget
+    limit = "unlimited" if np.all(budget < 0) else f"{int(budget.max())} per sensor per step ({world.tracking.allocation})"
+    lines = ["", f"looks: {int(tr['search_looks'].sum())} search, {int(tr['track_looks'].sum())} track; budget {limit}"]
+    if world.tracking.enabled:
+        since = tr["steps_since_first_track"]
+        tracked = since > 0
+        frac = tr["custody_steps"][tracked] / since[tracked] if tracked.any() else np.empty(0)
+        rmse = tr["rmse_km"]
+        lines.append(
+            f"tracks at the end: {int(tr['n_tracks'][-1].sum())} over {len(world.sensors)} sensors; objects ever "
+            f"tracked: {int(tracked.sum())}/{len(world.object_ids)}; in custody (within 3 sigma of a track) at the end: "
+            f"{int(tr['in_custody'][-1])}; mean custody after the first track: "
+            + (f"{100 * frac.mean():.0f}%" if len(frac) else "-")
+            + (f"; confirmed-track position RMSE, median over steps: {np.nanmedian(rmse):.2f} km"
+               if np.isfinite(rmse).any() else ""))
+    return lines
 
 
 def summary_dict(result) -> dict:
