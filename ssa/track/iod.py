@@ -66,7 +66,7 @@ def initial_state(
     mu = check_scalar("mu", mu, 0.0)
     sr = _per_row("sigma_range", sigma_range, m)
     sb = _per_row("sigma_bearing", sigma_bearing, m)
-    _fail("sigma_range", sr, ~((sr > 0) & ~np.isnan(sr) & (sr != -np.inf)), "> 0 [km] (inf for angles only)")
+    _fail("sigma_range", sr, ~(sr > 0), "> 0 [km] (inf for angles only)")
     _fail("sigma_bearing", sb, ~((sb > 0) & np.isfinite(sb)), "finite and > 0 [rad]")
     ao = np.isposinf(sr)
     rho = z[:, 0].copy()
