@@ -26,6 +26,7 @@ All arrays are over tracks, measurements or looks; the only loops run over senso
 from __future__ import annotations
 
 import numpy as np
+from scipy.special import erfc
 from scipy.stats import chi2
 
 from orbits.earth import inertial_to_fixed, fixed_to_inertial
@@ -50,6 +51,26 @@ def _post_covariance(P: np.ndarray, S: np.ndarray, Pxz: np.ndarray) -> np.ndarra
     K = np.linalg.solve(S, np.swapaxes(Pxz, 1, 2))  # (T, 2, 4) = S^-1 Pxz^T
     out = P - Pxz @ K
     return 0.5 * (out + np.swapaxes(out, 1, 2))
+
+
+def _miss_bounds(P: np.ndarray, eps: float) -> tuple[np.ndarray, np.ndarray]:
+    """Lower and upper bounds (T,) on P(||e|| > eps), e ~ N(0, P[:, :2, :2]), from the
+    largest eigenvalue l of the position block: erfc(eps / sqrt(2 l)) <= m <= exp(-eps^2 / (2 l))
+    (one axis alone; both axes as wide as the widest). Where they settle a test, the exact
+    quadrature of ``position_miss_probability`` is not needed."""
+    a, b, d = P[:, 0, 0], P[:, 0, 1], P[:, 1, 1]
+    lam = np.maximum(0.5 * (a + d) + np.sqrt(0.25 * (a - d) ** 2 + b * b), 1e-300)
+    return erfc(eps / np.sqrt(2.0 * lam)), np.exp(-eps * eps / (2.0 * lam))
+
+
+def _miss_above(P: np.ndarray, eps: float, level: float) -> np.ndarray:
+    """(T,) bool: P(||e|| > eps) > level, exact where the bounds of :func:`_miss_bounds` do not decide."""
+    lo, hi = _miss_bounds(P, eps)
+    out = lo > level
+    open_ = (lo <= level) & (hi > level)
+    if open_.any():
+        out[open_] = position_miss_probability(P[open_][:, :2, :2], eps) > level
+    return out
 
 
 class Tracker:
@@ -96,8 +117,7 @@ class Tracker:
             cell = self.world.grid.cell_of(inertial_to_fixed(x[:, :2], kin.theta))
             # a confirmed track whose position is no longer known to within epsilon is lost (a
             # tentative one, wide by construction, is lost by its misses only)
-            newly_lost = (t.status == CONFIRMED) & (
-                position_miss_probability(P[:, :2, :2], self.p.epsilon_km) > self.p.lost_probability)
+            newly_lost = (t.status == CONFIRMED) & _miss_above(P, self.p.epsilon_km, self.p.lost_probability)
             conf = (t.status == CONFIRMED) & ~newly_lost
             moved = conf & (cell != t.cell) & (t.cell >= 0)
             carried = moved & (cell >= 0)
@@ -165,8 +185,14 @@ class Tracker:
             np.maximum.at(best, cell_group, g_cell)
             np.maximum.at(best, track_group, g_track)
             c_obs = best[track_group] - g_track  # (6.22): loss of gain against the sensor's best look
-            v_track = track_look_value(self.tracks.P[ti], P_post, self.p.epsilon_km,
-                                       c_e=(1.0, 1.0), kappa=self.p.kappa, c_obs=c_obs)
+            # r0 - r1 <= m(P_pred) - kappa c_obs: a track whose miss probability is negligible
+            # (upper bound below 1e-12) gains nothing from a look; the rest are evaluated exactly
+            v_track = np.full(len(ti), -np.inf)
+            _, upper = _miss_bounds(self.tracks.P[ti], self.p.epsilon_km)
+            worth = upper - self.p.kappa * c_obs > 1e-12
+            if worth.any():
+                v_track[worth] = track_look_value(self.tracks.P[ti[worth]], P_post[worth], self.p.epsilon_km,
+                                                  c_e=(1.0, 1.0), kappa=self.p.kappa, c_obs=c_obs[worth])
             keep = v_track > 0.0  # r1 < r0: one more measurement lowers the estimation risk
             ti, track_group, v_track = ti[keep], track_group[keep], v_track[keep]
         if need_scores:
