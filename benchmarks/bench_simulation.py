@@ -5,7 +5,8 @@ Figures:
   ratio recorded / unrecorded (goal <= 1.5x) and the 10 s run's wall time (goal <= 60 s).
 - geo-belt: steps per second, and peak memory (max RSS of a fresh process) for 1 hour
   and for 2 days of simulated time (goal: within 10% of each other).
-- scale: 1e5 cells x 64 sensors x 1e4 objects, steps per second unrecorded (goal >= 2).
+- scale: 1e5 cells x 64 sensors x 1e4 objects, steps per second unrecorded (goal >= 2),
+  and with search and track on (goal >= 1).
 """
 
 from __future__ import annotations
@@ -112,6 +113,29 @@ def _scale(steps: int) -> float:
     return steps / (time.perf_counter() - t0)
 
 
+def _scale_tracking(warm: int, steps: int) -> tuple[float, int]:
+    """Steps per second of the scale world with search and track on (unlimited looks;
+    ground radars, angles-only space sensors), after ``warm`` steps in which the tracks
+    are started; returns (steps/s, tracks held)."""
+    import dataclasses
+
+    from ssa.sim.loop import Simulation
+    from ssa.track.config import TrackingParams
+
+    w = scale_world()
+    S = len(w.sensors)
+    ground = np.array([k == "ground" for k in w.sensors.kinds])
+    tp = TrackingParams(enabled=True, budget=np.full(S, -1), sigma_range=np.where(ground, 0.05, np.inf),
+                        sigma_bearing=np.where(ground, 5e-4, 2e-5))
+    sim = Simulation(dataclasses.replace(w, tracking=tp, n_steps=warm + steps))
+    for _ in range(warm):
+        sim.step()
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        sim.step()
+    return steps / (time.perf_counter() - t0), len(sim.tracker.tracks)
+
+
 def run(quick: bool) -> list[Result]:
     out = []
     _run_sbss(60.0, False, duration=3600.0)  # warm-up: numba caches, imports
@@ -142,4 +166,7 @@ def run(quick: bool) -> list[Result]:
     sps = _scale(3 if quick else 8)
     out.append(Result("scale 1e5 cells x 64 sensors x 1e4 objects, unrecorded", sps, "steps/s",
                       goal=">= 2 steps/s", met=sps >= 2.0))
+    tps, n_tracks = _scale_tracking(4 if quick else 10, 3 if quick else 8)
+    out.append(Result("scale, search and track on, unrecorded", tps, "steps/s", goal=">= 1 step/s", met=tps >= 1.0,
+                      note=f"{n_tracks} tracks held (started in the first steps); tracking off: {sps:.2f} steps/s"))
     return out
