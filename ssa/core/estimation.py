@@ -63,7 +63,9 @@ def _chi2_mix_cdf(lam, q: float) -> float:
     if len(lam) == 1:
         return math.erf(math.sqrt(q / (2.0 * lam[0])))
     head, last = lam[:-1], lam[-1]
-    zmax = math.sqrt(q / last)
+    # beyond |z| = 38 the normal density is below 1e-300: capping the range keeps quad on
+    # the Gaussian's bulk when lam_n is tiny (sqrt(q / lam_n) can be 1e4 or more)
+    zmax = min(math.sqrt(q / last), 38.0)
 
     def f(z):
         return math.exp(-0.5 * z * z) * _chi2_mix_cdf(head, q - last * z * z)

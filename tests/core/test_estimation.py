@@ -91,3 +91,14 @@ def test_bad_arguments():
         expected_cost(np.ones((1, 1, 1)), cost="cubic")
     with pytest.raises(ValueError, match="kappa"):
         estimation_risks(np.ones((1, 1, 1)), np.ones((1, 1, 1)), kappa=-1)
+
+
+@pytest.mark.parametrize("small", [1e-8, 1e-12])
+def test_uniform_miss_probability_elongated_covariance(small):
+    """A nearly degenerate axis adds nothing: P(||e|| > eps) -> the 1-D erfc of the wide axis
+    (the exact quadrature once lost the Gaussian's bulk on a range of sqrt(eps^2 / small))."""
+    from scipy.special import erfc
+
+    for wide, eps in ((1.0, 1.0), (4.0, 1.0), (1e-8, 1.0)):
+        got = uniform_miss_probability(np.diag([small, wide])[None], eps)[0]
+        assert got == pytest.approx(float(erfc(eps / np.sqrt(2 * wide))), abs=1e-6)
