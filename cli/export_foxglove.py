@@ -13,7 +13,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="copy a recording with Foxglove scene topics added",
         description="Copy an ssa-sim recording (every original topic and metadata record) and add "
         "foxglove.SceneUpdate and foxglove.FrameTransforms topics: the Earth, GEO, the polar grid, "
-        "fields of regard, sensors, objects and links in km, with the inertial -> earth_fixed "
+        "fields of regard, sensors, objects and links in km (and, for a run recorded with tracking, each "
+        "sensor's tracks with their 3-sigma position ellipses), with the inertial -> earth_fixed "
         "rotation, so Foxglove shows the run moving.",
     )
     p.add_argument("input", metavar="IN.mcap", help="ssa-sim recording")

@@ -9,7 +9,9 @@ from cli._common import add_overwrite, open_recording_warned
 from ssa.errors import InputError
 from ssa.io.files import check_output_file
 
-FIGURES = ("architecture", "cell", "map", "errors", "metrics")
+FIGURES = ("architecture", "cell", "map", "errors", "metrics", "tracks", "nees", "custody", "looks")
+#: figures of search and track: only for a recording with the tracking topics
+TRACKING = ("tracks", "nees", "custody", "looks")
 _FLAGS = {"step": "--step", "cell": "--cell", "sensor": "--sensor", "sensor_id": "--sensor", "states": "--state",
           "frame": "--frame", "output": "--output"}
 
@@ -17,12 +19,17 @@ _FLAGS = {"step": "--step", "cell": "--cell", "sensor": "--sensor", "sensor_id":
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "plot",
-        help="draw a figure of a recording (architecture, cell, map, errors, metrics)",
+        help="draw a figure of a recording (architecture, cell, map, errors, metrics; with tracking: tracks, "
+        "nees, custody, looks)",
         description="Draw one figure of an ssa-sim recording: 'architecture' (grid, sensors, fields of "
         "regard, objects and tracks at --step, Wang (2011) Figure 5.11), 'cell' (P(X = k) and entropy over time "
         "for --cell, Figures 5.12-5.15), 'map' (a sensor's uncertainty map at --step, default the last), "
         "'errors' (missed / false / misclassified cells over time, Figure 5.4) or 'metrics' (J and "
-        "c_obs over time). The output format follows the extension: .png, .svg or .pdf; a map can "
+        "c_obs over time). A run recorded with tracking (--set tracking.enabled=true) also has 'tracks' "
+        "(position error of a few tracks with 3-sigma bounds), 'nees' (mean NEES of the confirmed tracks with "
+        "its chi-square band), 'custody' (custody of every object over time) and 'looks' (search and track "
+        "looks per sensor); the architecture figure then also draws the tracks and their 3-sigma ellipses. "
+        "The output format follows the extension: .png, .svg or .pdf; a map can "
         "also be animated over the run as .gif (or .mp4 where ffmpeg is installed).",
     )
     p.add_argument("recording", metavar="FILE", help="ssa-sim recording (.mcap)")
@@ -32,7 +39,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    "last; negative counts from the end)")
     p.add_argument("--cell", type=int, metavar="C", help="cell index (required for --figure cell)")
     p.add_argument("--sensor", type=int, metavar="S", help="sensor id (map: default the first sensor; cell, "
-                   "errors, metrics: only this sensor)")
+                   "errors, metrics, tracks, nees, looks: only this sensor)")
     p.add_argument("--state", type=int, metavar="K", help="cell: the state k of P(X = k) (default: the class "
                    "of an object starting in the cell, else 0)")
     p.add_argument("--frame", choices=("fixed", "inertial"), default="fixed",
@@ -79,12 +86,19 @@ def run(args) -> int:
         raise InputError(f"--dpi: {args.dpi}; expected 10..1200")
     unused = [f for f, v, ok in [("--cell", args.cell, {"cell"}), ("--state", args.state, {"cell"}),
                                  ("--sum", args.sum or None, {"errors"}),
-                                 ("--step", args.step, {"architecture", "map"})]
+                                 ("--step", args.step, {"architecture", "map"}),
+                                 ("--sensor", args.sensor, set(FIGURES) - {"custody"})]
               if v is not None and args.figure not in ok]
     if unused:
         raise InputError(f"{unused[0]}: does not apply to --figure {args.figure}")
 
     rec = open_recording_warned(args.recording)
+    if args.figure in TRACKING:
+        from ssa.replay.tracking import has_tracking
+
+        if not has_tracking(rec):
+            raise InputError(f"--figure {args.figure}: {args.recording} has no tracking topics (/ssa/measurements, "
+                             "/ssa/tracks); record the run with --set tracking.enabled=true")
     if animate:
         return _animate(rec, args, out)
     kw = {}

@@ -23,7 +23,7 @@ from ssa.viz.palette import EARTH_COLOUR, sensor_colour
 __all__ = [
     "KM", "GRID_STYLE", "CellBounds", "map_entropy", "rotate", "orbit_ellipse", "time_axis", "state_names",
     "new_axes", "one_axes", "check_series", "draw_earth", "draw_grid", "draw_geo", "draw_fields_of_regard",
-    "set_square_extent", "count_axis", "legend_outside",
+    "set_square_extent", "count_axis", "legend_outside", "covariance_ellipse",
 ]
 
 #: plots show distances in thousands of km
@@ -171,6 +171,22 @@ def orbit_ellipse(r, v, n: int = 361, mu: float = MU_EARTH) -> np.ndarray:
     return np.stack([rad * np.cos(ang), rad * np.sin(ang)], axis=-1)
 
 
+
+def covariance_ellipse(center, covariance, n_sigma: float = 3.0, n: int = 73) -> np.ndarray:
+    """The ``n_sigma`` ellipses {c + L u : |u| = n_sigma} of 2-D covariances -> (M, n, 2) (closed).
+
+    center (M, 2) [km]; covariance (M, 2, 2) [km^2] (symmetrised; negative eigenvalues, from
+    round-off, count as 0). The points are on the Mahalanobis distance ``n_sigma`` contour.
+    """
+    c = np.atleast_2d(np.asarray(center, dtype=float))
+    P = np.asarray(covariance, dtype=float).reshape(-1, 2, 2)
+    if c.shape[-1] != 2 or P.shape[0] != c.shape[0]:
+        raise ValueError(f"covariance: shape {P.shape} for centres {c.shape}; expected (M, 2, 2) and (M, 2)")
+    w, V = np.linalg.eigh(0.5 * (P + np.swapaxes(P, 1, 2)))
+    a = np.linspace(0.0, 2.0 * math.pi, n)
+    u = np.stack([np.cos(a), np.sin(a)], axis=-1)  # (n, 2)
+    half = V * np.sqrt(np.maximum(w, 0.0))[:, None, :]  # (M, 2, 2): columns scaled by the sigmas
+    return c[:, None, :] + n_sigma * np.einsum("mij,nj->mni", half, u)
 
 
 def check_series(t, arrays: dict, labels) -> tuple[int, int]:

@@ -11,6 +11,7 @@ marker (``ssa.viz.palette.series_style``); counts have integer axes from 0; many
 sensors get small multiples (one panel each) rather than one panel of overlapping steps.
 Artists a test may look for carry a ``gid`` (``"grid"``, ``"for:<sensor id>"``,
 ``"sensor:<id>"``, ``"object:<id>"``, ``"track:object:<id>"``, ``"track:sensor:<id>"``,
+``"estimate:<track id>"``, ``"ellipse:<track id>"`` (trackers' tracks),
 ``"cells"``, ``"decisions:<state>"``, ``"objects:<class>"``, ``"earth"``, ``"geo"``,
 ``"meridian"``, ``"H"``, ``"H_max"``, ``"<kind>:<series>"`` for wrong decisions).
 """
@@ -28,8 +29,8 @@ from matplotlib.patches import Patch
 
 from orbits.constants import R_GEO
 from ssa.viz.drawing import (
-    KM, CellBounds, check_series, count_axis, draw_earth, draw_fields_of_regard, draw_geo, draw_grid,
-    legend_outside, new_axes, one_axes, rotate, set_square_extent, state_names, time_axis,
+    KM, CellBounds, check_series, count_axis, covariance_ellipse, draw_earth, draw_fields_of_regard, draw_geo,
+    draw_grid, legend_outside, new_axes, one_axes, rotate, set_square_extent, state_names, time_axis,
 )
 from ssa.viz.palette import (
     CLASS_COLOURS, EARTH_COLOUR, ENTROPY_COLOUR, ERROR_COLOURS, LINE_STYLES, OKABE_ITO, STATE_COLOURS,
@@ -58,7 +59,7 @@ def draw_architecture(bounds: CellBounds, *, earth_angle_rad: float,
                       object_ids, object_labels, object_r,
                       object_tracks=None, sensor_tracks=None, track_earth_angle_rad=None,
                       frame: str = "fixed", t_s: float | None = None, title: str | None = None,
-                      ax=None) -> Figure:
+                      estimates=None, ax=None) -> Figure:
     """The space system architecture at one instant (the seed's Figure 5.11).
 
     bounds: the polar grid (Earth-fixed). earth_angle_rad: theta_E at the instant [rad].
@@ -67,6 +68,11 @@ def draw_architecture(bounds: CellBounds, *, earth_angle_rad: float,
     inertial positions over the run with track_earth_angle_rad (T,) (ground sensors'
     tracks are not drawn). frame: 'fixed' (Earth-fixed; the grid as it is) or
     'inertial' (the grid turned by theta_E). Distances are drawn in 1000 km.
+    estimates: the trackers' tracks at the instant, a dict of ``track_ids`` (M,),
+    ``sensor_ids`` (M,) owners, ``r`` (M, 2) inertial [km], ``covariance`` (M, 2, 2)
+    position covariance [km^2] and ``status`` (M,) (0 tentative: hollow, 1 confirmed:
+    filled; 2 lost: not drawn): a cross per track and its 3-sigma ellipse in the owner's
+    colour (gids 'estimate:<track id>', 'ellipse:<track id>'). None (no tracking): nothing.
     """
     if frame not in ("fixed", "inertial"):
         raise ValueError(f"frame: {frame!r}; expected 'fixed' or 'inertial'")
@@ -121,6 +127,7 @@ def draw_architecture(bounds: CellBounds, *, earth_angle_rad: float,
                             gid=f"track:sensor:{sid}", zorder=3, label=f"track of V{sid}")
                     drawn_tracks["sensor"] = True
 
+    est_owners = _draw_estimates(ax, estimates, sensor_ids, earth_angle_rad if frame == "fixed" else 0.0)
     for i, sid in enumerate(sensor_ids):
         marker = "*" if sensor_kinds[i] == "space" else "^"
         ax.plot(sr[i, 0], sr[i, 1], ls="none", marker=marker, ms=13 if marker == "*" else 9,
@@ -151,8 +158,43 @@ def draw_architecture(bounds: CellBounds, *, earth_angle_rad: float,
         handles.append(Line2D([], [], color="0.3", lw=1.0, label="space sensor track"))
     handles += [Patch(facecolor=sensor_colour(i), alpha=0.28, label=f"field of regard V{sid}")
                 for i, sid in enumerate(sensor_ids)]
+    if est_owners:
+        handles.append(Line2D([], [], ls="none", marker="X", mfc="0.7", mec="black", ms=7,
+                              label="track (hollow: tentative)"))
+        handles += [Line2D([], [], color=sensor_colour(i), lw=1.0, label=f"3\u03c3 ellipse, tracks of V{sid}")
+                    for i, sid in enumerate(sensor_ids) if sid in est_owners]
     legend_outside(ax, handles=handles)
     return fig
+
+
+def _draw_estimates(ax, estimates, sensor_ids: list[int], rotation: float) -> set[int]:
+    """Tracks (crosses) and their 3-sigma position ellipses, turned by -rotation; returns the owners drawn."""
+    if estimates is None:
+        return set()
+    tid = np.asarray(estimates["track_ids"], dtype=np.int64).reshape(-1)
+    M = tid.size
+    owner = np.asarray(estimates["sensor_ids"], dtype=np.int64).reshape(-1)
+    r = np.asarray(estimates["r"], dtype=float).reshape(-1, 2)
+    P = np.asarray(estimates["covariance"], dtype=float).reshape(-1, 2, 2)
+    status = np.asarray(estimates["status"], dtype=np.int64).reshape(-1)
+    if owner.size != M or r.shape[0] != M or P.shape[0] != M or status.size != M:
+        raise ValueError(f"estimates: {M} track ids, {owner.size} owners, {r.shape[0]} positions, "
+                         f"{P.shape[0]} covariances, {status.size} statuses; expected one of each per track")
+    keep = status != 2
+    if not keep.any():
+        return set()
+    tid, owner, r, P, status = tid[keep], owner[keep], r[keep], P[keep], status[keep]
+    rings = rotate(covariance_ellipse(r, P, 3.0), -rotation) / KM
+    pts = rotate(r, -rotation) / KM
+    for k in range(tid.size):
+        i = sensor_ids.index(int(owner[k])) if int(owner[k]) in sensor_ids else 0
+        col = sensor_colour(i)
+        ax.plot(rings[k, :, 0], rings[k, :, 1], color=col, lw=0.9, alpha=0.9, zorder=4,
+                gid=f"ellipse:{tid[k]}", label=f"3\u03c3 ellipse of track {tid[k]} (V{owner[k]})")
+        ax.plot(pts[k, 0], pts[k, 1], ls="none", marker="X", ms=6.5, mec=col, mew=1.0,
+                mfc=col if status[k] == 1 else "white", zorder=5.5, gid=f"estimate:{tid[k]}",
+                label=f"track {tid[k]} of V{owner[k]}")
+    return {int(o) for o in owner}
 
 
 def _state_label(k: int, names: Sequence[str]) -> str:

@@ -9,6 +9,7 @@ the published Foxglove schemas (``foxglove-schemas-protobuf``):
 | ``/foxglove/tf`` | ``foxglove.FrameTransforms`` | every step | ``inertial`` -> ``earth_fixed``: rotation by theta_E about z |
 | ``/foxglove/scene_static`` | ``foxglove.SceneUpdate`` | once, first step | Earth sphere and a meridian, the polar grid (``earth_fixed``); GEO circle, orbits of objects and space sensors (``inertial``) |
 | ``/foxglove/scene`` | ``foxglove.SceneUpdate`` | every step (exactly one) | objects (spheres, F black, G vermillion), sensors (cubes: ground, spheres: space), labels, communication links (``inertial``) |
+| ``/foxglove/scene``, with tracking | ``foxglove.SceneUpdate`` | every step | one entity ``tracks:<id>`` per sensor: its tracks (spheres in its colour, opaque when confirmed, faint when tentative; lost ones left out), labels ``T<track id>`` and 3-sigma position ellipses (``inertial``) |
 | ``/foxglove/field_of_regard/<id>`` | ``foxglove.SceneUpdate`` | first step and whenever sensor ``<id>``'s field of regard changes | its cells as filled annular sectors (``earth_fixed``) |
 
 Lengths are km (Foxglove's unit is nominally the metre; the scene is just drawn at
@@ -277,8 +278,23 @@ class _SceneWriter:
                     _line(e, self.L.LINE_STRIP, curve, rgb, 1.0, 0.6)
         self._write(TOPIC_STATIC, up, ns, 0)
 
+    def write_tracks(self, up, ns, tracks) -> None:
+        """One entity per sensor with its tracks at the step (``ssa.replay.tracking.message_tracks``;
+        an empty entity clears the last step's)."""
+        from ssa.viz.drawing import covariance_ellipse
+
+        for sid, tid, status, state, cov in tracks:
+            e = _entity(up, ns, FRAME_INERTIAL, f"tracks:{sid}", locked=False)
+            keep = np.flatnonzero(status != 2)
+            rgb = self._sensor_rgb(sid)
+            rings = covariance_ellipse(state[keep, :2], cov[keep, :2, :2], 3.0, n=49)[:, :-1]
+            for k, ring in zip(keep.tolist(), rings):
+                _sphere(e, state[k, :2], 700.0, rgb, 0.95 if status[k] == 1 else 0.4)
+                _line(e, self.L.LINE_LOOP, ring, rgb, 1.5, 0.9)
+                _text(e, state[k, :2], f"T{int(tid[k])}", rgb=rgb, size=11.0)
+
     # -- per step --------------------------------------------------------------
-    def write_step(self, step, ns, truth, sensors, links):
+    def write_step(self, step, ns, truth, sensors, links, tracks=None):
         from ssa.io.writer import array
 
         if self.steps == 0:
@@ -319,6 +335,8 @@ class _SceneWriter:
                 seg = np.array([[pos[int(i)], pos[int(j)]] for i, j in zip(a, b) if int(i) in pos and int(j) in pos])
                 if seg.size:
                     _line(e, self.L.LINE_LIST, seg.reshape(-1, 2), _RGB["sky"], 1.5, 0.9)
+        if tracks is not None:
+            self.write_tracks(up, ns, tracks)
         self._write(TOPIC_SCENE, up, ns, step)
 
         st = self.static
@@ -403,6 +421,7 @@ def export_foxglove(in_path, out_path, *, max_arc_step_deg: float = 5.0, overwri
     from mcap.writer import Writer
 
     from ssa.replay import RecordingError
+    from ssa.replay.tracking import message_tracks, tracks_channel_id
     from ssa.version import __version__
 
     if not max_arc_step_deg > 0:
@@ -427,7 +446,7 @@ def export_foxglove(in_path, out_path, *, max_arc_step_deg: float = 5.0, overwri
                     for s in pending["sensors"].sensors:
                         _check_cells(np.frombuffer(s.field_of_regard, "<i4"), rec.n_cells, src)
                     scene.write_step(pending_step, pending["ns"], pending["truth"], pending["sensors"],
-                                     pending.get("links"))
+                                     pending.get("links"), pending.get("tracks"))
                 pending, pending_step = {}, None
 
             schema_map: dict[int, int] = {}
@@ -440,10 +459,16 @@ def export_foxglove(in_path, out_path, *, max_arc_step_deg: float = 5.0, overwri
             for name, values in rec.metadata_records.items():
                 w.add_metadata(name, values)
             decode = ("/ssa/truth", "/ssa/sensors", "/ssa/links")
+            tracks_channel = tracks_channel_id(rec)
             try:
                 for ch, log_time, publish_time, seq, data, msg in rec.iter_records(decode):
                     w.add_message(channel_map[ch.id], log_time, data, publish_time, seq)
                     copied += 1
+                    if ch.id == tracks_channel:  # written after the step's truth: it joins that step's scene
+                        step_, tracks = message_tracks(rec, data)
+                        if step_ == pending_step:
+                            pending["tracks"] = tracks
+                        continue
                     if msg is None:
                         continue
                     if msg.step != pending_step:

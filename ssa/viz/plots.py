@@ -1,4 +1,5 @@
-"""Figures of a recorded run: architecture, cell series, uncertainty map, errors, metrics.
+"""Figures of a recorded run: architecture, cell series, uncertainty map, errors, metrics; with
+tracking also track errors, NEES, custody and looks (``ssa.viz.tracking_figures``).
 
 ``*_figure(rec, ...)`` functions take a ``ssa.replay.Recording``, check the step / cell /
 sensor asked for (``ValueError`` naming the parameter) and call the kernels of
@@ -19,6 +20,9 @@ from matplotlib.figure import Figure
 from ssa.viz.drawing import CellBounds, map_entropy, orbit_ellipse, rotate, state_names, time_axis
 from ssa.viz.figures import cell_title, draw_architecture, draw_cell, draw_errors, draw_map, draw_metrics
 from ssa.viz.palette import CLASS_COLOURS, EARTH_COLOUR, OKABE_ITO, SENSOR_COLOURS, STATE_COLOURS
+from ssa.viz.tracking_figures import (
+    TRACKING_FIGURES, custody_figure, looks_figure, nees_figure, tracks_figure,
+)
 from ssa.io.files import atomic_output
 
 __all__ = [
@@ -26,6 +30,7 @@ __all__ = [
     "CellBounds", "time_axis", "map_entropy", "state_names", "orbit_ellipse",
     "draw_architecture", "draw_cell", "draw_map", "draw_errors", "draw_metrics",
     "architecture_figure", "cell_figure", "map_figure", "errors_figure", "metrics_figure",
+    "tracks_figure", "nees_figure", "custody_figure", "looks_figure", "TRACKING_FIGURES", "track_estimates",
     "default_cell_states", "render", "figure_format", "save_figure", "SAVE_FORMATS", "animate_map",
     "animation_writer",
 ]
@@ -82,8 +87,27 @@ def _scenario_name(rec) -> str:
     return str(rec.metadata.get("scenario_name", "")) if isinstance(rec.metadata, dict) else ""
 
 
-def architecture_figure(rec, step: int = 0, *, frame: str = "fixed", tracks: bool = True, ax=None) -> Figure:
-    """Architecture at ``step`` of a recording (Figure 5.11): grid, sensors, fields of regard, objects, tracks."""
+def track_estimates(rec, step: int) -> dict | None:
+    """The trackers' tracks at step position ``step`` for ``draw_architecture(estimates=...)``;
+    None for a recording without tracking (or without a tracking message at that step)."""
+    from ssa.replay.tracking import has_tracking, tracking_data
+
+    if not has_tracking(rec):
+        return None
+    data = tracking_data(rec)
+    hit = np.flatnonzero(data.truth_pos == step)
+    if not hit.size:
+        return None
+    r = data.tracks
+    idx = data.at(int(hit[0]))
+    return {"track_ids": r.track_ids[idx], "sensor_ids": r.sensor_ids[idx], "r": r.state[idx, :2],
+            "covariance": r.covariance[idx, :2, :2], "status": r.status[idx]}
+
+
+def architecture_figure(rec, step: int = 0, *, frame: str = "fixed", tracks: bool = True, estimates: bool = True,
+                        ax=None) -> Figure:
+    """Architecture at ``step`` of a recording (Figure 5.11): grid, sensors, fields of regard, objects, tracks;
+    with tracking (and ``estimates``), the trackers' tracks and their 3-sigma ellipses at the step."""
     step = _check_step(rec, step)
     truth = rec.truth_tracks()
     sens = rec.sensor_tracks()
@@ -103,7 +127,8 @@ def architecture_figure(rec, step: int = 0, *, frame: str = "fixed", tracks: boo
         object_r=np.asarray(truth.r)[:, step],
         object_tracks=np.asarray(truth.r) if tracks else None,
         sensor_tracks=np.asarray(sens.r) if tracks else None,
-        track_earth_angle_rad=theta, frame=frame, t_s=float(rec.t_s[step]), title=title, ax=ax)
+        track_earth_angle_rad=theta, frame=frame, t_s=float(rec.t_s[step]), title=title,
+        estimates=track_estimates(rec, step) if estimates else None, ax=ax)
 
 
 def default_cell_states(rec, cell: int) -> list[int]:
@@ -201,6 +226,7 @@ FIGURES = {
     "map": map_figure,
     "errors": errors_figure,
     "metrics": metrics_figure,
+    **TRACKING_FIGURES,
 }
 
 
@@ -219,6 +245,10 @@ def render(rec, figure: str, *, step: int | None = None, cell: int | None = None
         return map_figure(rec, sensor, -1 if step is None else step, **kw)
     if figure == "errors":
         return errors_figure(rec, sensor, **kw)
+    if figure == "custody":
+        return custody_figure(rec, **kw)
+    if figure in TRACKING_FIGURES:
+        return TRACKING_FIGURES[figure](rec, sensor, **kw)
     return metrics_figure(rec, sensor, **kw)
 
 
