@@ -169,7 +169,9 @@ def _interrupt_when_runs_finished(tmp_path, engine: list[str], sig: int, finishe
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
 def test_interrupted_study_writes_the_finished_runs_and_exits_130(tmp_path, sig):
-    proc, stdout, stderr, out, rec = _interrupt_when_runs_finished(tmp_path, ["--workers", "1"], sig)
+    # two recordings: the first run's result has then surely reached the parent (one worker
+    # takes the next task only after returning the last; a file alone can precede its result)
+    proc, stdout, stderr, out, rec = _interrupt_when_runs_finished(tmp_path, ["--workers", "1"], sig, finished=2)
     assert proc.returncode == 130, stderr
     assert "interrupted after" in stderr and "Traceback" not in stderr
     t = Table.read_csv(out)
