@@ -26,6 +26,10 @@ def describe(scenario) -> str:
         f"policy:   {scenario.decision.policy}, gamma {scenario.decision.gamma:g}, "
         f"belief transition {scenario.belief.transition}",
     ]
+    tr = scenario.tracking_config
+    if tr.enabled or tr.looks_per_step is not None:
+        budget = "unlimited looks" if tr.looks_per_step is None else f"{tr.looks_per_step} looks per step ({tr.allocation})"
+        lines.append(f"tracking: {'on' if tr.enabled else 'off'}, {budget}")
     if scenario.overrides:
         lines.append("overrides: " + ", ".join(f"{k}={v!r}" for k, v in scenario.overrides.items()))
     return "\n".join(lines)

@@ -153,7 +153,6 @@ def test_confirmed_track_carries_occupancy_and_leaves_the_prior():
     world, _ = _world(**{"tracking.enabled": True, "simulation.step_s": 600.0})
     sim = Simulation(world)
     sim.step()
-    N, K = sim.N, sim.K
     cell = int(np.flatnonzero(world.grid.r_inner < 8000.0)[0])  # a LEO ring cell: it leaves in 600 s
     sim.tracker.tracks = _fake_track(sim, 0, cell)
     marked = np.log(np.array([0.01, 0.98, 0.01]))
