@@ -290,8 +290,8 @@ def tracks_figure(rec, sensor_id=None, *, track_ids=None, n_tracks: int = 6, ax=
                        "track_id": tid, "t_s": rows.t_s[sel], "error": err.error[sel], "bound": err.bound_xy[sel],
                        "confirmed_s": float(conf[0]) if conf.size else None})
     if not panels:
-        raise ValueError(f"{'sensor' if sids else 'tracks'}: no confirmed track with an object in {rec.path}"
-                         + (f" for sensors {sids}" if sids else ""))
+        raise ValueError(f"sensor: no confirmed track with an object of sensors {sids} in {rec.path}" if sids else
+                         f"{rec.path}: no confirmed track with an object: no track errors to draw")
     return draw_track_errors(panels, title=f"{_name(rec)}track position error with 3\u03c3 bounds "
                              "(inertial x, y)", ax=ax)
 

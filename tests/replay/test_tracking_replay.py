@@ -228,3 +228,17 @@ def test_message_tracks_reads_one_payload(rec, raw, tracking_path):
 
     with pytest.raises(RecordingError, match="does not decode"):
         trk.message_tracks(rec, b"\xff\xff\xff")
+
+
+def test_a_tracks_payload_with_uneven_arrays_is_a_recording_error(rec):
+    from ssa.io.schemas import MESSAGES
+    from ssa.replay import RecordingError
+
+    ok = MESSAGES["SensorTracks"](id=1, track_ids=np.array([7], "<i4").tobytes(), status=b"\x01",
+                                  state=np.zeros(4).tobytes(), covariance=np.eye(4).tobytes())
+    step, rows = trk.message_tracks(rec, MESSAGES["Tracks"](step=3, sensors=[ok]).SerializeToString())
+    assert step == 3 and rows[0][1].tolist() == [7] and rows[0][4].shape == (1, 4, 4)
+    bad = MESSAGES["SensorTracks"](id=1, track_ids=np.array([7, 8], "<i4").tobytes(), status=b"\x01\x01",
+                                   state=np.zeros(4).tobytes(), covariance=np.eye(4).tobytes())
+    with pytest.raises(RecordingError, match=r"step 3, sensor 1: state holds 32 bytes; expected 2 rows"):
+        trk.message_tracks(rec, MESSAGES["Tracks"](step=3, sensors=[bad]).SerializeToString())

@@ -229,3 +229,13 @@ def test_foxglove_export_without_tracking_adds_no_track_entities(tiny_recording,
     fx.export_foxglove(tiny_recording, out)
     scenes = _scenes(out)
     assert scenes and all(sorted(e.id for e in up.entities) == ["links", "objects", "sensors"] for _lt, up in scenes)
+
+
+def test_tracks_figure_without_confirmed_tracks_says_so(tmp_path, capsys):
+    """One 60 s step: no track is confirmed yet; the other figures still draw."""
+    p = tmp_path / "one.mcap"
+    assert main(["run", "leo-meo-mix", "--duration", "60", "--set", "tracking.enabled=true", "-q", "-o", str(p)]) == 0
+    assert main(["plot", str(p), "--figure", "tracks", "-o", str(tmp_path / "t.png")]) == 2
+    assert "no confirmed track with an object" in capsys.readouterr().err
+    for kind in ("nees", "custody", "looks"):
+        assert main(["plot", str(p), "--figure", kind, "-q", "-o", str(tmp_path / f"{kind}.png")]) == 0
