@@ -167,8 +167,9 @@ def draw_architecture(bounds: CellBounds, *, earth_angle_rad: float,
     return fig
 
 
-def _draw_estimates(ax, estimates, sensor_ids: list[int], rotation: float) -> set[int]:
-    """Tracks (crosses) and their 3-sigma position ellipses, turned by -rotation; returns the owners drawn."""
+def _draw_estimates(ax, estimates, sensor_ids: list[int], rotation: float, colour: str | None = None) -> set[int]:
+    """Tracks (crosses) and their 3-sigma position ellipses, turned by -rotation, in the owner's
+    colour (or ``colour``); returns the owners drawn."""
     if estimates is None:
         return set()
     tid = np.asarray(estimates["track_ids"], dtype=np.int64).reshape(-1)
@@ -188,11 +189,12 @@ def _draw_estimates(ax, estimates, sensor_ids: list[int], rotation: float) -> se
     pts = rotate(r, -rotation) / KM
     for k in range(tid.size):
         i = sensor_ids.index(int(owner[k])) if int(owner[k]) in sensor_ids else 0
-        col = sensor_colour(i)
+        col = colour or sensor_colour(i)
         ax.plot(rings[k, :, 0], rings[k, :, 1], color=col, lw=0.9, alpha=0.9, zorder=4,
                 gid=f"ellipse:{tid[k]}", label=f"3\u03c3 ellipse of track {tid[k]} (V{owner[k]})")
-        ax.plot(pts[k, 0], pts[k, 1], ls="none", marker="X", ms=6.5, mec=col, mew=1.0,
-                mfc=col if status[k] == 1 else "white", zorder=5.5, gid=f"estimate:{tid[k]}",
+        ax.plot(pts[k, 0], pts[k, 1], ls="none", marker="X", ms=6.5, mec=OKABE_ITO["black"] if colour else col, mew=1.0,
+                mfc=col if status[k] == 1 else OKABE_ITO["black"] if colour else "white", zorder=5.5,
+                gid=f"estimate:{tid[k]}",
                 label=f"track {tid[k]} of V{owner[k]}")
     return {int(o) for o in owner}
 
@@ -266,12 +268,15 @@ def draw_cell(t_s, probabilities, entropy, *, sensor_labels: Sequence[str], cell
 
 
 def draw_map(bounds: CellBounds, entropy, *, n_states: int, decided_cells=None, decisions=None,
-             object_r_fixed=None, object_labels=None, title: str | None = None, ax=None) -> Figure:
+             object_r_fixed=None, object_labels=None, estimates=None, earth_angle_rad: float = 0.0,
+             title: str | None = None, ax=None) -> Figure:
     """One sensor's uncertainty map: entropy per cell [nats] on the Earth-fixed polar grid.
 
     entropy (N,); decided_cells (D,) with decisions (D,) (0 empty, 1 F, 2 G) drawn as
     markers at mid-cell; object_r_fixed (No, 2) Earth-fixed [km] with object_labels (No,)
-    as diamond outlines. Colour scale 0 .. ln K.
+    as diamond outlines. Colour scale 0 .. ln K. estimates: the sensor's tracks as for
+    :func:`draw_architecture` (inertial, turned into the Earth-fixed frame by
+    ``earth_angle_rad``), white crosses (black-filled: tentative) and 3-sigma ellipses.
     """
     hmap = np.asarray(entropy, dtype=float).reshape(-1)
     if hmap.size != bounds.n_cells:
@@ -316,6 +321,12 @@ def draw_map(bounds: CellBounds, entropy, *, n_states: int, decided_cells=None, 
                          label=f"true object, {'class ' + names[lab] if n_states == 3 else 'object'}")
             ax.plot(orr[sel, 0], orr[sel, 1], ms=10, gid=f"objects:{lab}", zorder=6, **style)
             handles.append(Line2D([], [], ms=9, **style))
+    if estimates is not None and len(estimates["track_ids"]):
+        owners = sorted({int(o) for o in np.asarray(estimates["sensor_ids"]).reshape(-1)})
+        if _draw_estimates(ax, estimates, owners, float(earth_angle_rad), colour=OKABE_ITO["yellow"]):
+            handles += [Line2D([], [], ls="none", marker="X", mfc=OKABE_ITO["yellow"], mec=OKABE_ITO["black"], ms=7,
+                               label="track (black: tentative)"),
+                        Line2D([], [], color=OKABE_ITO["yellow"], lw=1.2, label="3\u03c3 position ellipse")]
     set_square_extent(ax, float(bounds.r_outer.max()), "Earth-fixed")
     ax.set_title(title or "Uncertainty map")
     if handles:

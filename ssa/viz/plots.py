@@ -168,8 +168,9 @@ def cell_figure(rec, cell: int, sensor_ids=None, *, states=None, ax=None) -> Fig
 
 
 def map_figure(rec, sensor_id: int | None = None, step: int = -1, *, decisions: bool = True, objects: bool = True,
-               ax=None) -> Figure:
-    """Sensor ``sensor_id``'s uncertainty map after ``step`` (default: the last), with its decisions."""
+               estimates: bool = True, ax=None) -> Figure:
+    """Sensor ``sensor_id``'s uncertainty map after ``step`` (default: the last), with its decisions;
+    with tracking (and ``estimates``), its own tracks and their 3-sigma ellipses."""
     step = _check_step(rec, step)
     sids = _check_sensors(rec, sensor_id)
     if not sids:
@@ -186,9 +187,14 @@ def map_figure(rec, sensor_id: int | None = None, step: int = -1, *, decisions: 
         theta = float(np.asarray(rec.earth_angle())[step])
         orf = rotate(np.asarray(truth.r)[:, step], -theta)
         lab = np.asarray(truth.labels)
+    est = track_estimates(rec, step) if estimates else None
+    if est is not None:
+        mine = np.asarray(est["sensor_ids"]) == sid
+        est = {k: np.asarray(v)[mine] for k, v in est.items()}
     name = _scenario_name(rec)
     return draw_map(CellBounds.from_recording(rec), h, n_states=rec.n_states, decided_cells=dc, decisions=dv,
-                    object_r_fixed=orf, object_labels=lab,
+                    object_r_fixed=orf, object_labels=lab, estimates=est,
+                    earth_angle_rad=float(np.asarray(rec.earth_angle())[step]) if est is not None else 0.0,
                     title=(f"{name + ': ' if name else ''}uncertainty map of {_sensor_label(rec, sid)}, "
                            f"step {_step_number(rec, step)}, t = {rec.t_s[step] / 3600.0:.2f} h"), ax=ax)
 

@@ -239,3 +239,20 @@ def test_tracks_figure_without_confirmed_tracks_says_so(tmp_path, capsys):
     assert "no confirmed track with an object" in capsys.readouterr().err
     for kind in ("nees", "custody", "looks"):
         assert main(["plot", str(p), "--figure", kind, "-q", "-o", str(tmp_path / f"{kind}.png")]) == 0
+
+
+def test_map_draws_only_its_sensors_tracks(rec, tiny_recording):
+    step = rec.n_steps - 1
+    d = trk.tracking_data(rec)
+    idx = d.at(int(np.flatnonzero(d.truth_pos == step)[0]))
+    live = idx[d.tracks.status[idx] != 2]
+    sid = int(np.bincount(d.tracks.sensor_ids[live]).argmax())
+    fig = plots.map_figure(rec, sid, step)
+    drawn = {int(str(a.get_gid()).split(":")[1]) for a in fig.axes[0].lines if str(a.get_gid()).startswith("estimate:")}
+    assert drawn == set(d.tracks.track_ids[live[d.tracks.sensor_ids[live] == sid]].tolist()) != set()
+    assert {"track (black: tentative)", "3\u03c3 position ellipse"} <= legend_texts(fig)
+    assert_readable(fig, legend=False)
+    with open_recording(tiny_recording) as r:
+        plain = plots.map_figure(r)
+        assert not any(str(a.get_gid()).startswith(("estimate:", "ellipse:")) for a in plain.axes[0].lines)
+        assert "3\u03c3 position ellipse" not in legend_texts(plain)
