@@ -574,10 +574,11 @@ def test_any_truncation_reads_as_a_prefix(tmp_path, run):
 
 
 def test_docs_examples_run(tmp_path, run, monkeypatch):
-    """The two Python examples of docs/recording.md run and give the right answers."""
+    """The reading and rebuilding examples of docs/recording.md run and give the right answers
+    (the tracking-topics example before them is run by tests/sim/test_tracking.py)."""
     import re
     doc = (HERE.parent / "docs" / "recording.md").read_text()
-    read_example, rebuild_example = re.findall(r"```python\n(.*?)```", doc, flags=re.S)
+    *_, read_example, rebuild_example = re.findall(r"```python\n(.*?)```", doc, flags=re.S)
     steps = list(make_steps(run))
     record_run(tmp_path / "run.mcap", run, steps)
     monkeypatch.chdir(tmp_path)

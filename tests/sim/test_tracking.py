@@ -191,3 +191,18 @@ def test_tentative_track_moves_nothing():
     kin = sim.propagate(sim.k * world.step_s)
     assert len(sim.tracker.predict(kin, sim.logp, sim.k)) == 0
     assert np.array_equal(before, sim.logp)
+
+
+def test_docs_tracking_topics_example_runs(tracked, tmp_path, monkeypatch):
+    """The /ssa/tracks example of docs/recording.md runs on a tracking recording."""
+    import re
+    import shutil
+    from pathlib import Path
+
+    doc = (Path(__file__).resolve().parents[2] / "docs" / "recording.md").read_text()
+    example = next(b for b in re.findall(r"```python\n(.*?)```", doc, flags=re.S) if "/ssa/tracks" in b)
+    shutil.copy(tracked[1], tmp_path / "tracked.mcap")
+    monkeypatch.chdir(tmp_path)
+    ns: dict = {}
+    exec(compile(example, "recording.md:tracks", "exec"), ns)
+    assert ns["state"].shape[1:] == (4,) and ns["cov"].shape[1:] == (4, 4)
