@@ -6,8 +6,8 @@ Per step, in the loop's order:
 - :meth:`Tracker.predict` (after the belief prediction): tracks lost at the last step
   are dropped and the cells their occupancy held fall back to the prior (the cell is
   reopened, Figure 6.5's dashed arrows); the others are predicted to t (UKF, Keplerian
-  dynamics); a confirmed track that changed cell carries its cell's belief into the new
-  cell and leaves the prior behind; a track whose P(position error > epsilon) exceeds
+  dynamics); a track that changed cell carries its cell's belief into the new cell and
+  leaves the prior behind; a confirmed track whose P(position error > epsilon) exceeds
   ``lost_probability`` is lost.
 - :meth:`Tracker.allocate` (after the policy's choice): the candidates are the cells the
   policy wants to look at and the tracks in view whose next measurement lowers their
@@ -102,13 +102,18 @@ class Tracker:
     # -- stage 3c ---------------------------------------------------------------------
 
     def predict(self, kin, logp: np.ndarray, k: int) -> np.ndarray:
-        """Drop last step's lost tracks, predict the rest to t, move confirmed tracks'
-        occupancy in the belief maps ``logp`` (S*N, K) in place; returns the changed flat rows."""
+        """Drop last step's lost tracks, predict the rest to t, move the tracks' occupancy in
+        the belief maps ``logp`` (S*N, K) in place; returns the changed flat rows.
+
+        Tentative tracks move occupancy too: a track starts only in a cell its sensor has
+        decided holds an object, from a measurement of an object in it, so the cell's
+        "occupied" is that object's (left behind, it would be a false detection).
+        """
         t, N = self.tracks, self.N
         vac_candidates = [np.empty(0, np.int64)]
         if len(t):
             lost = t.status == LOST
-            held = lost & (t.hits >= self.p.confirm_hits) & (t.cell >= 0)
+            held = lost & (t.cell >= 0)
             vac_candidates.append(t.sensor[held] * N + t.cell[held])
             t = t.select(~lost)
         src = dst = np.empty(0, np.int64)
@@ -118,8 +123,7 @@ class Tracker:
             # a confirmed track whose position is no longer known to within epsilon is lost (a
             # tentative one, wide by construction, is lost by its misses only)
             newly_lost = (t.status == CONFIRMED) & _miss_above(P, self.p.epsilon_km, self.p.lost_probability)
-            conf = (t.status == CONFIRMED) & ~newly_lost
-            moved = conf & (cell != t.cell) & (t.cell >= 0)
+            moved = ~newly_lost & (cell != t.cell) & (t.cell >= 0)
             carried = moved & (cell >= 0)
             src = t.sensor[carried] * N + t.cell[carried]
             dst = t.sensor[carried] * N + cell[carried]
@@ -128,7 +132,8 @@ class Tracker:
             t.cell = np.where(newly_lost, t.cell, cell)
             t.status = np.where(newly_lost, LOST, t.status).astype(np.uint8)
         self.tracks = t
-        occupied = t.sensor[(t.status == CONFIRMED) & (t.cell >= 0)] * N + t.cell[(t.status == CONFIRMED) & (t.cell >= 0)]
+        live = (t.status != LOST) & (t.cell >= 0)
+        occupied = t.sensor[live] * N + t.cell[live]
         vac = np.unique(np.concatenate(vac_candidates))
         vac = vac[~np.isin(vac, occupied) | np.isin(vac, src)]
         vac = vac[~np.isin(vac, dst)]
@@ -261,16 +266,24 @@ class Tracker:
         if T and len(d_m):
             active = np.flatnonzero(tr.status != LOST)
             mpos, spread = self._meas_positions(m, kin)
-            radius = 3.0 * np.sqrt(np.trace(tr.P[active][:, :2, :2], axis1=1, axis2=2)) + spread.max()
-            ci, di = candidate_pairs(tr.x[active, :2], radius, tr.sensor[active], mpos[d_m], d_r)
-            ti = active[ci]
+            reach = 3.0 * np.sqrt(np.trace(tr.P[active][:, :2, :2], axis1=1, axis2=2))
+            angles_d = ~np.isfinite(self.sr[m.taker[d_m]])
+            pairs = []
+            for kind in (False, True):  # range-bearing, then angles-only deliveries: each its own spread
+                sel = np.flatnonzero(angles_d == kind)
+                if len(sel):
+                    ci, di = candidate_pairs(tr.x[active, :2], reach + spread[d_m[sel]].max(), tr.sensor[active],
+                                             mpos[d_m[sel]], d_r[sel])
+                    pairs.append((active[ci], sel[di]))
+            ti = np.concatenate([a for a, _ in pairs]) if pairs else np.empty(0, np.int64)
+            di = np.concatenate([b for _, b in pairs]) if pairs else np.empty(0, np.int64)
             mm = d_m[di]
             z_hat, S_, _ = predict_measurement(tr.x[ti], tr.P[ti], m.sensor_r[mm], self.sr[m.taker[mm]],
                                                self.sb[m.taker[mm]], self.ukf)
             angles = ~np.isfinite(self.sr[m.taker[mm]])
             d2 = mahalanobis2(innovation(m.z[mm], z_hat), S_, angles)
             inside = d2 <= np.where(angles, self.gate[1], self.gate[2])
-            meas_miss = np.where(~np.isfinite(self.sr[m.taker[d_m]]), self.gate[1], self.gate[2])
+            meas_miss = np.where(angles_d, self.gate[1], self.gate[2])
             hit_t, hit_d = gnn(ti[inside], di[inside], d2[inside], T, len(d_m), self.gate[2], meas_miss)
         if len(hit_t):
             mm = d_m[hit_d]
@@ -292,24 +305,27 @@ class Tracker:
         tr.misses[missed] += 1
         tr.status = np.where((tr.status != LOST) & (tr.misses >= p.miss_limit), LOST, tr.status).astype(np.uint8)
         tr.status = confirm(tr.status, tr.hits, p.confirm_hits)
-        # new tentative tracks: own, unassociated measurements in cells the taker decided hold an object
+        # new tentative tracks, at each receiver, from the measurements no track took in cells the
+        # receiver has decided hold an object: its own, and its neighbours' range-bearing ones in
+        # cells where it measured nothing itself (an angles-only neighbour's bearing places nothing)
         used = np.zeros(len(d_m), dtype=bool)
         used[hit_d] = True
-        new = (d_r == m.taker[d_m]) & ~used if len(d_m) else np.zeros(0, bool)
-        if new.any():
-            mm = d_m[new]
-            flat = m.taker[mm] * N + m.cell[mm]
-            occupied = decided.reshape(-1)[flat] & (decision.reshape(-1)[flat] > 0)
-            mm = mm[occupied]
-        else:
-            mm = np.empty(0, np.int64)
-        if len(mm):
+        start = np.empty(0, np.int64)
+        if len(d_m):
+            own = d_r == m.taker[d_m]
+            key = d_r * N + m.cell[d_m]
+            own_cells = np.unique(key[own])
+            ok = ~used & (own | (np.isfinite(self.sr[m.taker[d_m]]) & ~np.isin(key, own_cells)))
+            ok &= decided.reshape(-1)[key] & (decision.reshape(-1)[key] > 0)
+            start = np.flatnonzero(ok)
+        if len(start):
+            mm, owner = d_m[start], d_r[start]
             mpos, _ = self._meas_positions(m, kin)
             guess = np.hypot(*(mpos[mm] - m.sensor_r[mm]).T)
             x0, P0 = initial_state(m.z[mm], m.sensor_r[mm], self.sr[m.taker[mm]], self.sb[m.taker[mm]],
                                    range_guess=guess, range_sigma_guess=0.5 * self.cell_depth[m.cell[mm]],
                                    velocity_sigma_frac=p.velocity_sigma_frac)
-            born = TrackTable.new(self.next_id, m.taker[mm], x0, P0, self.world.object_ids[m.object_index[mm]],
+            born = TrackTable.new(self.next_id, owner, x0, P0, self.world.object_ids[m.object_index[mm]],
                                   m.cell[mm], t_s)
             self.next_id += len(mm)
             tr = tr.append(born)

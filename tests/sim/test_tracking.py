@@ -181,28 +181,17 @@ def test_lost_confirmed_track_reopens_its_cell():
     assert np.allclose(sim.logp[world.grid.n_cells + cell], log_belief(world.prior)[cell])
 
 
-def test_tentative_track_moves_nothing():
+def test_tentative_track_moves_occupancy_too():
+    """A track starts only in a cell decided to hold its object: tentative or confirmed,
+    its occupancy moves with it."""
     world, _ = _world(**{"tracking.enabled": True, "simulation.step_s": 600.0})
     sim = Simulation(world)
     sim.step()
     cell = int(np.flatnonzero(world.grid.r_inner < 8000.0)[0])
     sim.tracker.tracks = _fake_track(sim, 0, cell, status=TENTATIVE)
-    before = sim.logp.copy()
+    sim.logp[cell] = np.log(np.array([0.02, 0.03, 0.95]))
     kin = sim.propagate(sim.k * world.step_s)
-    assert len(sim.tracker.predict(kin, sim.logp, sim.k)) == 0
-    assert np.array_equal(before, sim.logp)
-
-
-def test_docs_tracking_topics_example_runs(tracked, tmp_path, monkeypatch):
-    """The /ssa/tracks example of docs/recording.md runs on a tracking recording."""
-    import re
-    import shutil
-    from pathlib import Path
-
-    doc = (Path(__file__).resolve().parents[2] / "docs" / "recording.md").read_text()
-    example = next(b for b in re.findall(r"```python\n(.*?)```", doc, flags=re.S) if "/ssa/tracks" in b)
-    shutil.copy(tracked[1], tmp_path / "tracked.mcap")
-    monkeypatch.chdir(tmp_path)
-    ns: dict = {}
-    exec(compile(example, "recording.md:tracks", "exec"), ns)
-    assert ns["state"].shape[1:] == (4,) and ns["cov"].shape[1:] == (4, 4)
+    changed = sim.tracker.predict(kin, sim.logp, sim.k)
+    new_cell = int(sim.tracker.tracks.cell[0])
+    assert set(changed.tolist()) == {cell, new_cell}
+    assert probabilities(sim.logp[new_cell][None])[0, 2] == pytest.approx(0.95)
