@@ -195,3 +195,18 @@ def test_tentative_track_moves_occupancy_too():
     new_cell = int(sim.tracker.tracks.cell[0])
     assert set(changed.tolist()) == {cell, new_cell}
     assert probabilities(sim.logp[new_cell][None])[0, 2] == pytest.approx(0.95)
+
+
+def test_docs_tracking_topics_example_runs(tracked, tmp_path, monkeypatch):
+    """The /ssa/tracks example of docs/recording.md runs on a tracking recording."""
+    import re
+    import shutil
+    from pathlib import Path
+
+    doc = (Path(__file__).resolve().parents[2] / "docs" / "recording.md").read_text()
+    example = next(b for b in re.findall(r"```python\n(.*?)```", doc, flags=re.S) if "/ssa/tracks" in b)
+    shutil.copy(tracked[1], tmp_path / "tracked.mcap")
+    monkeypatch.chdir(tmp_path)
+    ns: dict = {}
+    exec(compile(example, "recording.md:tracks", "exec"), ns)
+    assert ns["state"].shape[1:] == (4,) and ns["cov"].shape[1:] == (4, 4)
