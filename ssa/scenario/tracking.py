@@ -61,7 +61,9 @@ class Tracking(ScenarioModel):
     - ``gate_probability``: chi-square gate of the association.
     - ``confirm_hits``: associated updates before a tentative track is confirmed.
     - ``miss_limit``: consecutive looks without an associated measurement before lost.
-    - ``epsilon_km``: position tolerance of the uniform estimation cost (6.13).
+    - ``epsilon_km``: position tolerance of the uniform estimation cost (6.13); None (the
+      default): half the smaller side (radial depth, arc width) of the track's predicted
+      cell, the error beyond which the track no longer knows its cell.
     - ``lost_probability``: a track whose P(position error > epsilon) exceeds it is lost.
     - ``velocity_sigma_frac``: initial velocity sigma as a fraction of the circular speed.
     - ``kappa``: weight of the observation cost in a track look's risk (6.15), (6.20).
@@ -74,7 +76,7 @@ class Tracking(ScenarioModel):
     gate_probability: float = Field(0.999, gt=0.0, lt=1.0)
     confirm_hits: int = Field(3, ge=1, le=100)
     miss_limit: int = Field(3, ge=1, le=100)
-    epsilon_km: float = Field(100.0, gt=0.0, le=MAX_DISTANCE_KM)
+    epsilon_km: float | None = Field(None, gt=0.0, le=MAX_DISTANCE_KM)
     lost_probability: float = Field(0.5, gt=0.0, lt=1.0)
     velocity_sigma_frac: float = Field(0.5, gt=0.0, le=2.0)
     kappa: float = Field(1.0, ge=0.0)

@@ -8,7 +8,8 @@ Per step, in the loop's order:
   reopened, Figure 6.5's dashed arrows); the others are predicted to t (UKF, Keplerian
   dynamics); a track that changed cell carries its cell's belief into the new cell and
   leaves the prior behind; a confirmed track whose P(position error > epsilon) exceeds
-  ``lost_probability`` is lost.
+  ``lost_probability`` is lost (epsilon: ``epsilon_km``, or by default half the smaller
+  side of the track's predicted cell: beyond it the track no longer knows its cell).
 - :meth:`Tracker.allocate` (after the policy's choice): the candidates are the cells the
   policy wants to look at and the tracks in view whose next measurement lowers their
   estimation risk (r1 < r0, seed 6.3.3); within each sensor's budget the largest risk
@@ -73,6 +74,11 @@ def _miss_above(P: np.ndarray, eps: float, level: float) -> np.ndarray:
     return out
 
 
+def _scaled(P: np.ndarray, eps: np.ndarray) -> np.ndarray:
+    """P / eps^2 (T, 4, 4): P(||e|| > eps) of e ~ N(0, P) is P(||e'|| > 1) of e' ~ N(0, P / eps^2)."""
+    return P / (eps * eps)[:, None, None]
+
+
 class Tracker:
     """The track table of a run and the stages that change it; see the module doc."""
 
@@ -91,6 +97,11 @@ class Tracker:
         self.budget = np.asarray(p.budget, dtype=np.int64)
         g = world.grid
         self.cell_depth = np.asarray(g.r_outer - g.r_inner)
+        # the tolerance of a track's position: epsilon_km, or half its cell's smaller side
+        width = 0.5 * (g.r_inner + g.r_outer) * np.asarray(g.theta_end - g.theta_start)
+        self.cell_eps = 0.5 * np.minimum(self.cell_depth, width) if p.epsilon_km is None \
+            else np.full(self.N, float(p.epsilon_km))
+        self.outside_eps = float(self.cell_eps.max())
         self.gate = {d: float(gate_threshold(p.gate_probability, d)) for d in (1, 2)}
         cost = getattr(world.policy, "cost", None)
         self.cost = np.asarray(cost, dtype=np.float64) if cost is not None else 1.0 - np.eye(world.n_states)
@@ -98,6 +109,10 @@ class Tracker:
         order = np.argsort(world.object_ids, kind="stable")
         self._obj_order, self._obj_sorted = order, np.asarray(world.object_ids)[order]
         self._looked = np.zeros(0, dtype=bool)  # (T,) tracks looked at by their own sensor this step
+
+    def _eps(self, cells: np.ndarray) -> np.ndarray:
+        """Position tolerance [km] (T,) of tracks predicted in ``cells`` (-1: outside the domain)."""
+        return np.where(cells >= 0, self.cell_eps[np.maximum(cells, 0)], self.outside_eps)
 
     # -- stage 3c ---------------------------------------------------------------------
 
@@ -120,9 +135,11 @@ class Tracker:
         if len(t) and k > 0:
             x, P = ukf_predict(t.x, t.P, self.world.step_s, self.ukf)
             cell = self.world.grid.cell_of(inertial_to_fixed(x[:, :2], kin.theta))
-            # a confirmed track whose position is no longer known to within epsilon is lost (a
-            # tentative one, wide by construction, is lost by its misses only)
-            newly_lost = (t.status == CONFIRMED) & _miss_above(P, self.p.epsilon_km, self.p.lost_probability)
+            # a confirmed track whose position is no longer known to within epsilon (by default
+            # half its cell's smaller side) is lost; a tentative one, wide by construction, is
+            # lost by its misses only
+            newly_lost = (t.status == CONFIRMED) & _miss_above(_scaled(P, self._eps(cell)), 1.0,
+                                                                self.p.lost_probability)
             moved = ~newly_lost & (cell != t.cell) & (t.cell >= 0)
             carried = moved & (cell >= 0)
             src = t.sensor[carried] * N + t.cell[carried]
@@ -193,11 +210,13 @@ class Tracker:
             # r0 - r1 <= m(P_pred) - kappa c_obs: a track whose miss probability is negligible
             # (upper bound below 1e-12) gains nothing from a look; the rest are evaluated exactly
             v_track = np.full(len(ti), -np.inf)
-            _, upper = _miss_bounds(self.tracks.P[ti], self.p.epsilon_km)
+            eps = self._eps(self.tracks.cell[ti])
+            _, upper = _miss_bounds(_scaled(self.tracks.P[ti], eps), 1.0)
             worth = upper - self.p.kappa * c_obs > 1e-12
             if worth.any():
-                v_track[worth] = track_look_value(self.tracks.P[ti[worth]], P_post[worth], self.p.epsilon_km,
-                                                  c_e=(1.0, 1.0), kappa=self.p.kappa, c_obs=c_obs[worth])
+                w = np.flatnonzero(worth)
+                v_track[w] = track_look_value(_scaled(self.tracks.P[ti[w]], eps[w]), _scaled(P_post[w], eps[w]), 1.0,
+                                              c_e=(1.0, 1.0), kappa=self.p.kappa, c_obs=c_obs[w])
             keep = v_track > 0.0  # r1 < r0: one more measurement lowers the estimation risk
             ti, track_group, v_track = ti[keep], track_group[keep], v_track[keep]
         if need_scores:

@@ -28,7 +28,7 @@ class TrackingParams:
     gate_probability: float = 0.999
     confirm_hits: int = 3
     miss_limit: int = 3
-    epsilon_km: float = 100.0
+    epsilon_km: float | None = None  # None: half the smaller side of each track's predicted cell
     lost_probability: float = 0.5
     velocity_sigma_frac: float = 0.5
     kappa: float = 1.0

@@ -107,13 +107,28 @@ def test_same_seed_same_tracking_recording(tracked, tmp_path):
 
 
 def test_tracks_follow_their_objects(tracked):
-    """Confirmed tracks sit within a few km of their object (radar noise: 50 m, 0.5 mrad)."""
-    _, _, res = tracked
-    rmse = res.extra["tracking"]["rmse_km"]
-    assert np.isfinite(rmse).sum() > 10
-    assert np.nanmedian(rmse) < 50.0
-
-
+    """Confirmed tracks hold their objects: the position error against the truth (read
+    back from the recording) lies within the track's own 3-sigma ellipse at >= 90 % of
+    track-steps (a consistent filter: 99.7 %, less where an association went wrong)."""
+    _, path, _ = tracked
+    truth, d2 = {}, []
+    with open(path, "rb") as fh:
+        reader = make_reader(fh, decoder_factories=[DecoderFactory()])
+        for _, ch, _, msg in reader.iter_decoded_messages(topics=["/ssa/truth", "/ssa/tracks"]):
+            if ch.topic == "/ssa/truth":
+                truth = {o.id: np.array([o.x_km, o.y_km]) for o in msg.objects}
+                continue
+            for s in msg.sensors:
+                obj = np.frombuffer(s.object_ids, "<i4")
+                ok = (np.frombuffer(s.status, "u1") == CONFIRMED) & (obj >= 0)
+                x = np.frombuffer(s.state, "<f8").reshape(-1, 4)[ok]
+                P = np.frombuffer(s.covariance, "<f8").reshape(-1, 4, 4)[ok]
+                for xi, Pi, o in zip(x, P, obj[ok]):
+                    e = xi[:2] - truth[int(o)]
+                    d2.append(e @ np.linalg.solve(Pi[:2, :2], e))
+    d2 = np.array(d2)
+    assert len(d2) > 100
+    assert np.mean(d2 <= 11.83) >= 0.9
 @pytest.mark.parametrize("budget", [1, 2, 5])
 def test_budget_bounds_every_sensor_every_step(budget):
     world, _ = _world(**{"tracking.enabled": True, "tracking.looks_per_step": budget})
