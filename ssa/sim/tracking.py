@@ -126,10 +126,13 @@ class Tracker:
         """
         t, N = self.tracks, self.N
         vac_candidates = [np.empty(0, np.int64)]
+        reopen = np.empty(0, np.int64)
         if len(t):
             lost = t.status == LOST
             held = lost & (t.cell >= 0)
             vac_candidates.append(t.sensor[held] * N + t.cell[held])
+            if lost.any() and k > 0:
+                reopen = self._search_region(t.select(lost), kin)
             t = t.select(~lost)
         src = dst = np.empty(0, np.int64)
         if len(t) and k > 0:
@@ -154,10 +157,27 @@ class Tracker:
         vac = np.unique(np.concatenate(vac_candidates))
         vac = vac[~np.isin(vac, occupied) | np.isin(vac, src)]
         vac = vac[~np.isin(vac, dst)]
+        # cells the lost objects may be in, believed empty: back to the prior, to be searched again
+        reopen = reopen[probabilities(logp[reopen])[:, 0] > 0.5] if len(reopen) else reopen
+        reopen = reopen[~np.isin(reopen, dst) & ~np.isin(reopen, occupied)]
+        vac = np.union1d(vac, reopen)
         carried_logp = logp[src].copy()
         logp[vac] = self.prior_logp[vac % N]
         logp[dst] = carried_logp
         return np.unique(np.concatenate([vac, dst]))
+
+    def _search_region(self, lost: TrackTable, kin) -> np.ndarray:
+        """Flat rows (sensor * N + cell) of the cells a lost track's object may be in at t: the
+        cells of its predicted position and of the four points 2 sigma out along the principal
+        axes of its position covariance (unique)."""
+        x, P = ukf_predict(lost.x, lost.P, self.world.step_s, self.ukf)
+        lam, vec = np.linalg.eigh(P[:, :2, :2])  # (L, 2), (L, 2, 2) columns = axes
+        arms = 2.0 * vec * np.sqrt(np.maximum(lam, 0.0))[:, None, :]  # (L, 2, 2)
+        pts = np.concatenate([x[:, None, :2], x[:, None, :2] + np.swapaxes(arms, 1, 2),
+                              x[:, None, :2] - np.swapaxes(arms, 1, 2)], axis=1)  # (L, 5, 2)
+        cells = self.world.grid.cell_of(inertial_to_fixed(pts.reshape(-1, 2), kin.theta)).reshape(-1, 5)
+        rows = lost.sensor[:, None] * self.N + cells
+        return np.unique(rows[cells >= 0])
 
     # -- stage 5b ---------------------------------------------------------------------
 
