@@ -158,7 +158,10 @@ class Tracker:
         vac = vac[~np.isin(vac, occupied) | np.isin(vac, src)]
         vac = vac[~np.isin(vac, dst)]
         # cells the lost objects may be in, believed empty: back to the prior, to be searched again
-        reopen = reopen[probabilities(logp[reopen])[:, 0] > 0.5] if len(reopen) else reopen
+        if len(reopen):
+            keep = (probabilities(logp[reopen])[:, 0] > 0.5) & np.any(logp[reopen] != self.prior_logp[reopen % N],
+                                                                       axis=1)
+            reopen = reopen[keep]
         reopen = reopen[~np.isin(reopen, dst) & ~np.isin(reopen, occupied)]
         vac = np.union1d(vac, reopen)
         carried_logp = logp[src].copy()

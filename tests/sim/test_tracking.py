@@ -192,8 +192,12 @@ def test_lost_confirmed_track_reopens_its_cell():
     kin = sim.propagate(sim.k * world.step_s)
     changed = sim.tracker.predict(kin, sim.logp, sim.k)
     assert len(sim.tracker.tracks) == 0
-    assert changed.tolist() == [world.grid.n_cells + cell]
-    assert np.allclose(sim.logp[world.grid.n_cells + cell], log_belief(world.prior)[cell])
+    row = world.grid.n_cells + cell
+    assert row in changed.tolist()
+    # its cell, and the cells around its predicted position believed empty, are back at the prior
+    prior = log_belief(world.prior)
+    for r in changed:
+        assert np.allclose(sim.logp[r], prior[r % world.grid.n_cells])
 
 
 def test_tentative_track_moves_occupancy_too():
