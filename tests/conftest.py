@@ -48,3 +48,18 @@ def small_recording(tmp_path_factory):
     path = tmp_path_factory.mktemp("small_recording") / "small.mcap"
     record_small(path)
     return path
+
+
+@pytest.fixture(scope="session")
+def tracking_recording(tmp_path_factory):
+    """2.5 h of ``leo-meo-mix`` with ``[tracking] enabled``, recorded once for the session
+    (the replay and figure tests of tracking read it; tests that change it use a copy)."""
+    from ssa.scenario import load_scenario, scenario_with
+    from ssa.sim.build import build_world
+    from ssa.sim.run import record_world
+
+    path = tmp_path_factory.mktemp("tracking_recording") / "leo-meo-mix-tracking.mcap"
+    sc = scenario_with(load_scenario("leo-meo-mix"), {"tracking.enabled": True, "simulation.duration_s": 9000.0})
+    world, run = build_world(sc, command_line="ssa-sim run leo-meo-mix --set tracking.enabled=true")
+    record_world(world, run, path)
+    return path

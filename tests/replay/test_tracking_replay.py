@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 from collections import defaultdict
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -15,29 +14,9 @@ from ssa.errors import InputError
 from ssa.replay import open_recording
 from ssa.replay import tracking as trk
 
-#: simulated time of the shared tracking recording [s] (2.5 h of leo-meo-mix: a few seconds)
-DURATION_S = 9000.0
-
-
-def tracking_recording_path(tmp_path_factory) -> Path:
-    """leo-meo-mix with tracking on, recorded once per session (shared by the viz tests)."""
-    path = tmp_path_factory.getbasetemp() / "tracking_recording" / "leo-meo-mix-tracking.mcap"
-    if not path.exists():
-        from ssa.scenario import load_scenario, scenario_with
-        from ssa.sim.build import build_world
-        from ssa.sim.run import record_world
-
-        path.parent.mkdir(parents=True, exist_ok=True)
-        sc = scenario_with(load_scenario("leo-meo-mix"),
-                           {"tracking.enabled": True, "simulation.duration_s": DURATION_S})
-        world, run = build_world(sc, command_line="ssa-sim run leo-meo-mix --set tracking.enabled=true")
-        record_world(world, run, path)
-    return path
-
-
 @pytest.fixture(scope="module")
-def tracking_path(tmp_path_factory):
-    return tracking_recording_path(tmp_path_factory)
+def tracking_path(tracking_recording):
+    return tracking_recording
 
 
 @pytest.fixture(scope="module")

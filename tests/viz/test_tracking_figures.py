@@ -14,15 +14,14 @@ from ssa.replay import tracking as trk
 from ssa.viz import foxglove as fx
 from ssa.viz import plots
 from ssa.viz import tracking_figures as tf
-from tests.replay.test_tracking_replay import tracking_recording_path
 from tests.viz.test_plots import assert_not_blank, assert_readable, legend_texts
 
 KINDS = ("tracks", "nees", "custody", "looks")
 
 
 @pytest.fixture(scope="module")
-def path(tmp_path_factory):
-    return tracking_recording_path(tmp_path_factory)
+def path(tracking_recording):
+    return tracking_recording
 
 
 @pytest.fixture(scope="module")
