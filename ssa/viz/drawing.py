@@ -252,3 +252,17 @@ def legend_outside(ax_or_fig, **kw):
     """A frameless legend to the right of an Axes (or of a Figure's Axes)."""
     return ax_or_fig.legend(**{"fontsize": 8, "loc": "upper left", "bbox_to_anchor": (1.01, 1.0),
                                "frameon": False, **kw})
+
+
+def label_bottom(ax, k: int, n: int, nrows: int, xlabel: str) -> None:
+    """Panel k of n small multiples laid out column-major in ``nrows`` rows: the time axis
+    label and tick labels on the last panel of each column."""
+    if k % nrows == nrows - 1 or k == n - 1:
+        ax.set_xlabel(xlabel)
+        ax.xaxis.set_tick_params(labelbottom=True)
+
+
+def hide_unused(axes, n: int, nrows: int, ncols: int) -> None:
+    """Hide the panels after the n used ones of a column-major (nrows, ncols) grid."""
+    for k in range(n, nrows * ncols):
+        axes[k % nrows, k // nrows].set_visible(False)

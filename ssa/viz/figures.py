@@ -30,7 +30,8 @@ from matplotlib.patches import Patch
 from orbits.constants import R_GEO
 from ssa.viz.drawing import (
     KM, CellBounds, check_series, count_axis, covariance_ellipse, draw_earth, draw_fields_of_regard, draw_geo,
-    draw_grid, legend_outside, new_axes, one_axes, rotate, set_square_extent, state_names, time_axis,
+    draw_grid, hide_unused, label_bottom, legend_outside, new_axes, one_axes, rotate, set_square_extent, state_names,
+    time_axis,
 )
 from ssa.viz.palette import (
     CLASS_COLOURS, EARTH_COLOUR, ENTROPY_COLOUR, ERROR_COLOURS, LINE_STYLES, OKABE_ITO, STATE_COLOURS,
@@ -372,11 +373,8 @@ def draw_errors(t_s, missed, false, misclassified, *, sensor_labels: Sequence[st
         a.set_title(lab, fontsize=9.5, loc="left")
         count_axis(a, peak)
         a.grid(alpha=0.3)
-        if i % nrows == nrows - 1 or i == S - 1:
-            a.set_xlabel(xlabel)
-            a.xaxis.set_tick_params(labelbottom=True)
-    for i in range(S, nrows * ncols):
-        axes[i % nrows, i // nrows].set_visible(False)
+        label_bottom(a, i, S, nrows, xlabel)
+    hide_unused(axes, S, nrows, ncols)
     legend_outside(axes[0, ncols - 1])
     head = title or "Wrong decisions over time"
     if never:

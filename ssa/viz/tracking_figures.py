@@ -19,7 +19,7 @@ from matplotlib.colors import BoundaryNorm, ListedColormap
 from matplotlib.figure import Figure
 from matplotlib.patches import Patch
 
-from ssa.viz.drawing import count_axis, legend_outside, new_axes, time_axis
+from ssa.viz.drawing import count_axis, hide_unused, label_bottom, legend_outside, new_axes, time_axis
 from ssa.viz.palette import OKABE_ITO
 
 __all__ = ["draw_track_errors", "draw_nees", "draw_custody", "draw_looks", "CUSTODY_STATES", "pick_tracks",
@@ -83,11 +83,8 @@ def draw_track_errors(panels: Sequence[dict], *, title: str | None = None, ax=No
         a.set_ylabel("position error [km]")
         a.set_title(p["label"], fontsize=9.5, loc="left")
         a.grid(alpha=0.3)
-        if k % nrows == nrows - 1 or k == n - 1:
-            a.set_xlabel(xlabel)
-            a.xaxis.set_tick_params(labelbottom=True)
-    for k in range(n, nrows * ncols):
-        axes[k % nrows, k // nrows].set_visible(False)
+        label_bottom(a, k, n, nrows, xlabel)
+    hide_unused(axes, n, nrows, ncols)
     _legend_of_all(fig, axes[0, ncols - 1])
     fig.suptitle(title or "Track position error with 3\u03c3 bounds (inertial x, y)", fontsize=11)
     return fig
@@ -214,11 +211,8 @@ def draw_looks(t_s, search, track, *, sensor_labels: Sequence[str], title: str |
                     f"({100 * share:.0f} % track)", fontsize=9.5, loc="left")
         count_axis(a, peak)
         a.grid(alpha=0.3)
-        if i % nrows == nrows - 1 or i == S - 1:
-            a.set_xlabel(xlabel)
-            a.xaxis.set_tick_params(labelbottom=True)
-    for i in range(S, nrows * ncols):
-        axes[i % nrows, i // nrows].set_visible(False)
+        label_bottom(a, i, S, nrows, xlabel)
+    hide_unused(axes, S, nrows, ncols)
     _legend_of_all(fig, axes[0, ncols - 1])
     fig.suptitle(title or "Search looks and track looks per step", fontsize=11)
     return fig
