@@ -195,7 +195,13 @@ def draw_looks(t_s, search, track, *, sensor_labels: Sequence[str], title: str |
     nrows = -(-S // ncols)
     fig, axes = new_axes(ax, (nrows, ncols), (9.0 * (1 + 0.6 * (ncols - 1)), 1.3 + 1.6 * nrows if S > 1 else 4.2),
                          sharey=True)
-    peak = float(np.nanmax(sa + ta, initial=0.0))
+    totals = sa + ta
+    peak = float(np.nanmax(totals, initial=0.0))
+    # the first steps look at the whole field of regard (every cell undecided): an axis up
+    # to that peak flattens the rest of the run, so it stops at the 99th percentile of the
+    # steps and the peak is named in the title
+    typical = float(np.nanpercentile(totals, 99)) if totals.size else 0.0
+    clipped = peak > 3.0 * max(typical, 1.0)
     for i, lab in enumerate(sensor_labels):
         a = axes[i % nrows, i // nrows]
         total = sa[:, i] + ta[:, i]
@@ -207,9 +213,10 @@ def draw_looks(t_s, search, track, *, sensor_labels: Sequence[str], title: str |
                label="all looks", gid=f"total:{lab}")
         a.set_ylabel("looks per step")
         share = ta[:, i].sum() / max(total.sum(), 1.0)
+        top = f"; peak {int(total.max(initial=0))} off scale" if clipped and total.max(initial=0) > typical else ""
         a.set_title(f"{lab}: {int(sa[:, i].sum())} search, {int(ta[:, i].sum())} track looks "
-                    f"({100 * share:.0f} % track)", fontsize=9.5, loc="left")
-        count_axis(a, peak)
+                    f"({100 * share:.0f} % track){top}", fontsize=9.5, loc="left")
+        count_axis(a, typical if clipped else peak)
         a.grid(alpha=0.3)
         label_bottom(a, i, S, nrows, xlabel)
     hide_unused(axes, S, nrows, ncols)
