@@ -111,8 +111,13 @@ def test_looks_panels_stack_track_on_search(rec):
     axes = _visible(fig)
     assert len(axes) == len(rec.sensor_ids)
     for i, (a, sid) in enumerate(zip(axes, rec.sensor_ids.tolist())):
-        assert a.get_ylim()[0] == 0 and a.get_ylim()[1] >= (lk.search + lk.track).max()
-        assert f"V{sid}" in a.get_title(loc="left") and f"{lk.track[:, i].sum()} track" in a.get_title(loc="left")
+        total_all = lk.search + lk.track
+        title = a.get_title(loc="left")
+        # the axis shows every step, or stops at the 99th percentile and names the peak it cuts
+        assert a.get_ylim()[0] == 0
+        assert a.get_ylim()[1] >= total_all.max() or (
+            a.get_ylim()[1] >= np.percentile(total_all, 99) and f"peak {total_all[:, i].max()} off scale" in title)
+        assert f"V{sid}" in title and f"{lk.track[:, i].sum()} track" in title
         total = _gid(fig, [g for g in (ln.get_gid() for ln in a.lines) if g.startswith("total:")][0])
         np.testing.assert_array_equal(total.get_ydata(), lk.search[:, i] + lk.track[:, i])
 
