@@ -13,7 +13,8 @@ configuration, so differences are paired) and writes, beside this file:
   errors, custody, RMSE, looks);
 - ``objects.csv``: per tracked configuration, run and off-GEO object: its orbit, first
   track and custody fraction;
-- ``series.csv``: errors summed over sensors every ``SERIES_EVERY`` steps of every run;
+- ``series.csv``: missed, false and misclassified summed over sensors every ``SERIES_EVERY``
+  steps (``t_s``: the step's time), mean and standard deviation over the runs;
 - ``table.md`` and ``errors_over_time.png``: means over seeds with 95 % intervals, paired
   differences against identity, the left-behind ratio, risk against round-robin.
 
@@ -283,7 +284,7 @@ def ratio_of_means(num, den, resamples: int = 4000, seed: int = 0) -> tuple[floa
     with np.errstate(divide="ignore", invalid="ignore"):
         r = np.where(d_ > 0, n_ / np.where(d_ > 0, d_, 1), np.inf)
     est = num.mean() / den.mean() if den.mean() > 0 else math.inf
-    return float(est), float(np.percentile(r, 2.5)), float(np.percentile(r, 97.5))
+    return float(est), float(np.percentile(r, 2.5, method="lower")), float(np.percentile(r, 97.5, method="higher"))
 
 
 def sign_test(a, b) -> tuple[int, int, int, float]:
@@ -311,6 +312,8 @@ def paired_t(a, b) -> tuple[float, float, float, float]:
 # -- output -----------------------------------------------------------------------------
 
 def _fmt(x: float, digits: int = 1) -> str:
+    if np.isposinf(x):
+        return "inf"
     return "-" if not np.isfinite(x) else f"{x:.{digits}f}"
 
 
@@ -388,6 +391,21 @@ def tables(runs) -> str:
     return "\n".join(out)
 
 
+def series_summary(rows: list[dict]) -> list[dict]:
+    """Per (scenario, configuration, t_s) over the runs: n, the mean and standard deviation
+    (ddof 1) of the errors, and the means of missed, false and misclassified."""
+    groups: dict[tuple, list[dict]] = {}
+    for r in rows:
+        groups.setdefault((r["scenario"], r["config"], r["t_s"]), []).append(r)
+    out = []
+    for (sc, c, t), g in groups.items():
+        e = np.array([x["missed"] + x["false"] + x["misclassified"] for x in g], dtype=float)
+        out.append({"scenario": sc, "config": c, "t_s": t, "n": len(g), "errors_mean": float(e.mean()),
+                    "errors_sd": float(e.std(ddof=1)) if len(e) > 1 else 0.0,
+                    **{f"{k}_mean": float(np.mean([x[k] for x in g])) for k in ("missed", "false", "misclassified")}})
+    return out
+
+
 def figure(series, path: Path) -> None:
     """Errors (sum over sensors) against time: mean over seeds, 95 % t band; one panel per
     (scenario, budget unlimited / 2)."""
@@ -410,15 +428,12 @@ def figure(series, path: Path) -> None:
                 sel = (series["scenario"] == sc) & (series["config"] == c)
                 if not sel.any():
                     continue
-                step = np.asarray(series["step"], float)[sel]
-                err = (np.asarray(series["missed"], float) + np.asarray(series["false"], float)
-                       + np.asarray(series["misclassified"], float))[sel]
-                ks = np.unique(step)
-                mean = np.array([err[step == k].mean() for k in ks])
-                n = np.array([(step == k).sum() for k in ks])
-                sd = np.array([err[step == k].std(ddof=1) if (step == k).sum() > 1 else 0.0 for k in ks])
+                ks = np.asarray(series["t_s"], float)[sel]
+                mean = np.asarray(series["errors_mean"], float)[sel]
+                sd = np.asarray(series["errors_sd"], float)[sel]
+                n = np.asarray(series["n"], float)[sel]
                 half = student_t.ppf(0.975, np.maximum(n - 1, 1)) * sd / np.sqrt(n)
-                hours = ks * float(np.asarray(series["step_s"], float)[sel][0]) / 3600.0
+                hours = ks / 3600.0
                 rr = len(parts) > 2
                 label = parts[0] + (" (round-robin)" if rr else "")
                 col = colours[parts[0]]
@@ -434,6 +449,22 @@ def figure(series, path: Path) -> None:
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def code_version() -> str:
+    """The commit the simulator's code was at when this process started (``+local`` when
+    ssa/, orbits/ or sensors/ had uncommitted changes): the code every run of the process used."""
+    import subprocess
+
+    root = HERE.parents[2]
+    try:
+        head = subprocess.run(["git", "rev-parse", "--short", "HEAD"], cwd=root, capture_output=True, text=True,
+                              check=True).stdout.strip()
+        dirty = subprocess.run(["git", "status", "--porcelain", "--", "ssa", "orbits", "sensors"], cwd=root,
+                               capture_output=True, text=True, check=True).stdout.strip()
+    except (OSError, subprocess.CalledProcessError):
+        return "unknown"
+    return head + ("+local" if dirty else "")
 
 
 def main() -> int:
@@ -453,6 +484,8 @@ def main() -> int:
     runs_csv, series_csv, objects_csv = out / "runs.csv", out / "series.csv", out / "objects.csv"
     if not args.from_csv:
         seeds = run_seeds(args.seed, args.runs)
+        import ssa.sim.build, ssa.sim.loop, ssa.sim.tracking, ssa.core.transition  # noqa: E401,F401 - load the code now
+        code = code_version()  # the code just loaded, which every run of this process uses
         todo = [s for s in SCENARIOS if not args.only or s in args.only]
         configs = [c for c in CONFIGS if not args.configs or c in args.configs]
         for sc in todo:  # one batch per (scenario, configuration), saved as soon as it is done
@@ -461,14 +494,15 @@ def main() -> int:
                 results = measure_many(items, args.workers, progress=True)
                 rows, srows, orows = [], [], []
                 for r, (item, v) in enumerate(zip(items, results)):
-                    key = {"scenario": sc, "config": c, "run": r, "seed": item[2]}
+                    key = {"scenario": sc, "config": c, "run": r, "seed": item[2], "code": code}
                     rows.append({**key, **{k: v[k] for k in MEASURES}})
                     for x in v["series"]:
-                        srows.append({**key, "step_s": v["step_s"], "step": x[0], "missed": x[1], "false": x[2],
-                                      "misclassified": x[3]})
+                        srows.append({"scenario": sc, "config": c, "run": r, "t_s": x[0] * v["step_s"],
+                                      "missed": x[1], "false": x[2], "misclassified": x[3]})
                     for o in v["objects"]:
                         orows.append({**key, "object": o[0], "a_km": o[1], "e": o[2], "first_track_s": o[3],
                                       "custody": o[4]})
+                srows = series_summary(srows)
                 for path, new in zip((runs_csv, series_csv, objects_csv), (rows, srows, orows)):
                     old = []
                     if path.exists():  # keep every other (scenario, configuration) already saved
