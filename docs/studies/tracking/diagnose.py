@@ -21,6 +21,7 @@ Writes ``diagnose.md`` beside this file (counts summed over runs) and prints it.
 from __future__ import annotations
 
 import argparse
+import contextlib
 import sys
 from pathlib import Path
 
@@ -32,11 +33,12 @@ sys.path.insert(0, str(HERE))
 
 
 def diagnose(scenario: str, config: str, seed: int) -> dict:
+    from study import run_scenario
+
     from ssa.core.outcomes import is_geo
     from ssa.sim.build import build_world
     from ssa.sim.loop import Simulation
     from ssa.track.tracks import CONFIRMED, LOST
-    from study import run_scenario
 
     world, _ = build_world(run_scenario(scenario, config, seed))
     sim = Simulation(world)
@@ -95,17 +97,15 @@ def main() -> int:
     ap.add_argument("--scenario", default="leo-meo-mix")
     ap.add_argument("--configs", nargs="*", default=["identity/unlimited", "tracking/unlimited"])
     args = ap.parse_args()
-    try:
+    with contextlib.suppress(ImportError):
         import numba
 
         numba.set_num_threads(1)
-    except Exception:  # noqa: BLE001
-        pass
     seeds = run_seeds(args.seed, 20)[:args.runs]
     cols = ["left_behind", "not own", "own, no track", "own, tentative only", "own, confirmed",
             "absent when decided"]
-    lines = [f"Off-GEO false detections left behind at the end, {args.scenario}, first {args.runs} seeds of the "
-             f"study (master seed {args.seed}), summed over runs; (sensor, cell) pairs.", "",
+    lines = [(f"Off-GEO false detections left behind at the end, {args.scenario}, first {args.runs} seeds of the "
+              f"study (master seed {args.seed}), summed over runs; (sensor, cell) pairs."), "",
              "| configuration | " + " | ".join(cols) + " |", "|" + "---|" * (len(cols) + 1)]
     for c in args.configs:
         tot = {k: 0 for k in cols}

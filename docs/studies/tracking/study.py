@@ -30,6 +30,8 @@ parameter keeps its default.
 from __future__ import annotations
 
 import argparse
+import contextlib
+import importlib
 import math
 import sys
 from pathlib import Path
@@ -116,8 +118,8 @@ def _simulate_capped(world):
     largest track table seen)."""
     import time
 
-    from ssa.sim.loop import METRIC_NAMES, Simulation, SimulationResult
     from ssa.core.belief import probabilities
+    from ssa.sim.loop import METRIC_NAMES, Simulation, SimulationResult
 
     sim = Simulation(world)
     T, S = world.n_steps, len(world.sensors)
@@ -240,12 +242,10 @@ def measure_many(items: list[tuple], workers: int = 1, progress: bool = False) -
     from ssa.study.engine import Engine, run_tasks
 
     if workers == 1:
-        try:
+        with contextlib.suppress(ImportError):
             import numba
 
             numba.set_num_threads(1)
-        except Exception:  # noqa: BLE001
-            pass
         engine = Engine.serial()
     else:
         engine = Engine.process(workers)
@@ -334,32 +334,35 @@ def _col(runs, scenario: str, config: str, name: str) -> np.ndarray:
 
 def tables(runs) -> str:
     """table.md from the per-run table (a ``ssa.study.Table`` of runs.csv)."""
-    out = ["Means over seeds with Student-t 95 % intervals [low, high], over the runs that finished (a diverged "
-           "run, stopped when its track table passed TRACK_CAP tracks, has no end-of-run measures); paired "
-           "differences over the seeds finished in both configurations; "
-           "errors and left-behind counts are (sensor, cell) pairs summed over sensors at the end of the run. "
-           "Definitions: `docs/studies/tracking/README.md`.", ""]
+    out = [("Means over seeds with Student-t 95 % intervals [low, high], over the runs that finished (a diverged "
+            "run, stopped when its track table passed TRACK_CAP tracks, has no end-of-run measures); paired "
+            "differences over the seeds finished in both configurations; "
+            "errors and left-behind counts are (sensor, cell) pairs summed over sensors at the end of the run. "
+            "Definitions: `docs/studies/tracking/README.md`."), ""]
     for sc in SCENARIOS:
         present = [c for c in CONFIGS if ((runs["scenario"] == sc) & (runs["config"] == c)).any()]
         if not present:
             continue
         n = len(_col(runs, sc, present[0], "seed"))
         out += [f"## {sc} ({n} seeds)", "",
-                "| configuration | diverged runs | errors (sum) | per sensor | missed | false | misclassified | off-GEO left behind "
-                "| GEO-cell errors | custody (mean over objects) | off-GEO tracked | RMSE median [km] "
-                "| search looks | track looks |", "|" + "---|" * 14]
+                ("| configuration | diverged runs | errors (sum) | per sensor | missed | false | misclassified "
+                 "| off-GEO left behind | GEO-cell errors | custody (mean over objects) | off-GEO tracked "
+                 "| RMSE median [km] | search looks | track looks |"), "|" + "---|" * 14]
         for c in present:
-            g = lambda k: _col(runs, sc, c, k)  # noqa: E731
+            def g(k, sc=sc, c=c):
+                return _col(runs, sc, c, k)
+
             dv = g("diverged")
-            out.append(f"| {c} | {int(np.nansum(dv))}/{len(dv)} | {_ci(g('errors'))} | {_ci(g('errors_per_sensor'), 2)} | {_ci(g('missed'))} | "
-                       f"{_ci(g('false'))} | {_ci(g('misclassified'))} | {_ci(g('left_behind'))} | "
+            out.append(f"| {c} | {int(np.nansum(dv))}/{len(dv)} | {_ci(g('errors'))} | "
+                       f"{_ci(g('errors_per_sensor'), 2)} | {_ci(g('missed'))} | {_ci(g('false'))} | "
+                       f"{_ci(g('misclassified'))} | {_ci(g('left_behind'))} | "
                        f"{_ci(g('geo_errors'), 2)} | {_ci(g('custody_mean'), 3)} | "
                        f"{_ci(g('offgeo_tracked'))} / {_fmt(np.nanmean(g('offgeo_objects')), 0)} | "
                        f"{_ci(g('rmse_median_km'))} | {_ci(g('search_looks'), 0)} | {_ci(g('track_looks'), 0)} |")
-        out += ["", f"Paired against identity at the same budget ({sc}): mean difference [t 95 %]; left-behind "
-                "ratio = mean(identity) / mean(model) with a paired percentile-bootstrap 95 % interval.", "",
-                "| model - identity | budget | errors | false | off-GEO left behind | GEO-cell errors "
-                "| left-behind ratio identity / model |", "|" + "---|" * 7]
+        out += ["", (f"Paired against identity at the same budget ({sc}): mean difference [t 95 %]; left-behind "
+                     "ratio = mean(identity) / mean(model) with a paired percentile-bootstrap 95 % interval."), "",
+                ("| model - identity | budget | errors | false | off-GEO left behind | GEO-cell errors "
+                 "| left-behind ratio identity / model |"), "|" + "---|" * 7]
         for b in BUDGETS:
             base = f"identity/{b}"
             if base not in present:
@@ -376,9 +379,9 @@ def tables(runs) -> str:
         rr = [(b, f"tracking/{b}", f"tracking/{b}/round-robin") for b in ("8", "2")]
         rr = [x for x in rr if x[1] in present and x[2] in present]
         if rr:
-            out += ["", f"Risk against round-robin allocation, tracking on ({sc}): errors at the end, paired "
-                    "(risk - round-robin) with t 95 %, one-sided paired t p-value of 'risk < round-robin', and the "
-                    "one-sided sign test (runs risk fewer / more / tied, p).", "",
+            out += ["", (f"Risk against round-robin allocation, tracking on ({sc}): errors at the end, paired "
+                         "(risk - round-robin) with t 95 %, one-sided paired t p-value of 'risk < round-robin', and "
+                         "the one-sided sign test (runs risk fewer / more / tied, p)."), "",
                     "| budget | risk errors | round-robin errors | risk - round-robin | paired t p | sign test |",
                     "|---|---|---|---|---|---|"]
             for b, risk, robin in rr:
@@ -484,8 +487,9 @@ def main() -> int:
     runs_csv, series_csv, objects_csv = out / "runs.csv", out / "series.csv", out / "objects.csv"
     if not args.from_csv:
         seeds = run_seeds(args.seed, args.runs)
-        import ssa.sim.build, ssa.sim.loop, ssa.sim.tracking, ssa.core.transition  # noqa: E401,F401 - load the code now
-        code = code_version()  # the code just loaded, which every run of this process uses
+        for mod in ("ssa.sim.build", "ssa.sim.loop", "ssa.sim.tracking", "ssa.core.transition"):
+            importlib.import_module(mod)  # load the simulator now: every run of this process uses this code
+        code = code_version()
         todo = [s for s in SCENARIOS if not args.only or s in args.only]
         configs = [c for c in CONFIGS if not args.configs or c in args.configs]
         for sc in todo:  # one batch per (scenario, configuration), saved as soon as it is done

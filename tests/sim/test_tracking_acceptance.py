@@ -1,0 +1,125 @@
+"""Acceptance of search and track in orbit (Wang (2011) chapter 6 applied to SSA) on
+``leo-meo-mix`` (1 sidereal day, 60 s steps), as rates over 20 random seeds.
+
+The seeds are ``run_seeds(MASTER_SEED, 20)`` (the master seed of
+docs/studies/tracking/, fixed before anything was measured), never one chosen seed; every
+configuration runs on the same seeds, so comparisons are paired. The measures are those of
+the study (``measure_run`` in docs/studies/tracking/study.py, definitions in its README):
+
+(a) off-GEO false detections left behind at the end: tracking cuts their mean over seeds by
+    at least 5x against identity (the ratio of the means);
+(b) custody: per run, the mean over the off-GEO objects that had a first track of
+    custody_steps / steps_since_first_track; the mean of that over seeds is >= 0.8;
+(c) GEO-cell errors at the end (sensor, cell pairs at the GEO objects' cells decided
+    wrongly): tracking's mean is not above identity's by more than 0.5 per run, and a
+    one-sided paired t test of "tracking > identity" is not significant at 5 %;
+(d) budget 2 looks per step, tracking on: risk-based allocation ends with fewer errors
+    (missed + false + misclassified, summed over sensors) than round-robin, one-sided sign
+    test over the paired seeds at 5 %.
+
+A run whose track table grows past the study's cap (``TRACK_CAP``) is stopped and counted
+as diverged; one test asserts that none does, and (a)-(d) are evaluated over the seeds on
+which the configurations they compare all finished (paired).
+
+A criterion that the tracker does not meet is marked ``xfail(strict=True)`` with the
+measured figure: the test states the target, not what the code happens to do.
+All runs are shared through one module-scoped fixture (80 runs, 4.6 minutes on one core).
+"""
+
+from __future__ import annotations
+
+import importlib.util
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ssa.core.seeds import run_seeds
+
+pytestmark = pytest.mark.slow
+
+MASTER_SEED = 12
+RUNS = 20
+SCENARIO = "leo-meo-mix"
+CONFIGS = ("identity/unlimited", "tracking/unlimited", "tracking/2", "tracking/2/round-robin")
+_STUDY = Path(__file__).resolve().parents[2] / "docs" / "studies" / "tracking" / "study.py"
+
+
+def _study():
+    spec = importlib.util.spec_from_file_location("tracking_study", _STUDY)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    return mod
+
+
+@pytest.fixture(scope="module")
+def study():
+    return _study()
+
+
+@pytest.fixture(scope="module")
+def runs(study):
+    """config -> measure -> (RUNS,) array over the seeds, in seed order."""
+    seeds = run_seeds(MASTER_SEED, RUNS)
+    items = [(SCENARIO, c, s) for c in CONFIGS for s in seeds]
+    values = study.measure_many(items, workers=1)
+    out = {}
+    for i, c in enumerate(CONFIGS):
+        chunk = values[i * RUNS:(i + 1) * RUNS]
+        out[c] = {k: np.array([v[k] for v in chunk], dtype=float) for k in study.MEASURES}
+    return out
+
+
+def test_every_tracking_run_finishes_with_a_bounded_track_table(runs):
+    """No run's track table passes the study's cap (TRACK_CAP tracks; a healthy run holds under 200)."""
+    for c in CONFIGS[1:]:
+        d = runs[c]["diverged"]
+        assert d.sum() == 0, f"{c}: {int(d.sum())}/{RUNS} runs diverged (track table > cap), max tracks " \
+                             f"{int(runs[c]['max_tracks'].max())}"
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "measured (docs/studies/tracking, code 3559802, these 20 seeds): left behind 31.2 [28.5, 33.9] per run "
+    "(identity) vs 11.4 [9.4, 13.5] (tracking), ratio of means 2.72 [2.35, 3.20] (paired bootstrap); in 5 "
+    "seeds, 43 of tracking's 57 left-behind pairs were decided 'holds an object' when no off-GEO object was in "
+    "the cell (occupancy carried by tracks off their object), 16 from neighbours' looks only "
+    "(docs/studies/tracking/README.md, diagnose.md)"))
+def test_a_tracking_cuts_off_geo_false_detections_left_behind_fivefold(study, runs):
+    ident, track = study.finite_pairs(runs["identity/unlimited"]["left_behind"],
+                                      runs["tracking/unlimited"]["left_behind"])
+    assert len(track) >= RUNS // 2
+    ident, track = ident.mean(), track.mean()
+    assert ident > 0  # the identity model does leave them behind: the criterion is not empty
+    assert ident >= 5.0 * track, f"identity {ident:.2f}, tracking {track:.2f}: ratio {ident / max(track, 1e-9):.2f}"
+
+
+def test_b_tracking_keeps_custody_of_off_geo_objects_80_percent_of_the_time(runs):
+    r = runs["tracking/unlimited"]
+    done = r["diverged"] == 0
+    assert done.sum() >= RUNS // 2 and np.all(r["offgeo_tracked"][done] > 0)
+    custody = r["custody_mean"][done].mean()
+    assert custody >= 0.8, f"custody {custody:.3f}"
+
+
+def test_c_tracking_does_not_raise_geo_errors(study, runs):
+    ident, track = study.finite_pairs(runs["identity/unlimited"]["geo_errors"],
+                                      runs["tracking/unlimited"]["geo_errors"])
+    assert len(track) >= RUNS // 2
+    diff = track.mean() - ident.mean()
+    assert diff <= 0.5, f"tracking {track.mean():.2f}, identity {ident.mean():.2f}"
+    # one-sided paired t test of "tracking > identity" (paired_t tests "a < b": swap the roles)
+    _, _, _, p_more = study.paired_t(ident, track)
+    assert p_more >= 0.05 or diff <= 0, f"tracking above identity: p = {p_more:.3g}"
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "measured (docs/studies/tracking, code 3559802, these 20 seeds): errors at the end 66.0 [59.0, 73.0] (risk) "
+    "vs 69.5 [62.4, 76.5] (round-robin), paired difference -3.45 [-12.30, 5.40]; risk fewer in 11, more in 9 of "
+    "20 (one-sided sign test p = 0.41): the risk choice keeps custody better (0.63 vs 0.47) but that does not "
+    "reach the end-of-run error count"))
+def test_d_risk_allocation_beats_round_robin_at_two_looks_per_step(study, runs):
+    risk, robin = study.finite_pairs(runs["tracking/2"]["errors"], runs["tracking/2/round-robin"]["errors"])
+    assert len(risk) >= RUNS // 2
+    less, more, ties, p = study.sign_test(risk, robin)
+    assert p < 0.05, (f"risk fewer in {less}, more in {more}, tied in {ties} of {RUNS} runs (p = {p:.3g}); "
+                      f"means {risk.mean():.1f} / {robin.mean():.1f}")
