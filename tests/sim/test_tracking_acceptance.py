@@ -36,7 +36,9 @@ import pytest
 
 from ssa.core.seeds import run_seeds
 
-pytestmark = pytest.mark.slow
+# one worker runs the whole module (its 80 runs are one module fixture: with the runs split
+# over two workers each would compute them); .ci/run distributes with --dist loadgroup
+pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("tracking_acceptance")]
 
 MASTER_SEED = 12
 RUNS = 20
