@@ -9,7 +9,8 @@ the study (``measure_run`` in docs/studies/tracking/study.py, definitions in its
 (a) off-GEO false detections left behind at the end: tracking cuts their mean over seeds by
     at least 5x against identity (the ratio of the means);
 (b) custody: per run, the mean over the off-GEO objects that had a first track of
-    custody_steps / steps_since_first_track; the mean of that over seeds is >= 0.8;
+    custody_steps / steps_since_first_track; the mean of that over seeds is >= 0.8; and, as
+    the issue words it, for each object: every tracked off-GEO object at >= 0.8;
 (c) GEO-cell errors at the end (sensor, cell pairs at the GEO objects' cells decided
     wrongly): tracking's mean is not above identity's by more than 0.5 per run, and a
     one-sided paired t test of "tracking > identity" is not significant at 5 %;
@@ -101,6 +102,18 @@ def test_b_tracking_keeps_custody_of_off_geo_objects_80_percent_of_the_time(runs
     assert done.sum() >= RUNS // 2 and np.all(r["offgeo_tracked"][done] > 0)
     custody = r["custody_mean"][done].mean()
     assert custody >= 0.8, f"custody {custody:.3f}"
+
+
+@pytest.mark.xfail(strict=True, reason=(
+    "measured (docs/studies/tracking, code 3559802, these 20 seeds): 73 % of the tracked off-GEO objects of a run "
+    "keep custody >= 80 % of the time after their first track (LEO 62 %, MEO 96 %, HEO/GTO 71 %); the mean over "
+    "objects is 0.844 (test_b), but the issue asks it of each object. LEO tracks die between passes or wander off "
+    "their object (docs/studies/tracking/README.md)"))
+def test_b_each_off_geo_object_is_in_custody_80_percent_of_the_time(runs):
+    r = runs["tracking/unlimited"]
+    done = r["diverged"] == 0
+    share = r["custody_ge80"][done].mean()  # per run: the fraction of tracked off-GEO objects at >= 0.8
+    assert share == 1.0, f"{100 * share:.0f} % of the tracked off-GEO objects at >= 80 % custody"
 
 
 def test_c_tracking_does_not_raise_geo_errors(study, runs):
