@@ -102,6 +102,9 @@ class Tracker:
         self.cell_eps = 0.5 * np.minimum(self.cell_depth, width) if p.epsilon_km is None \
             else np.full(self.N, float(p.epsilon_km))
         self.outside_eps = float(self.cell_eps.max())
+        # range sigma of an angles-only start: the bearing crosses its cell radially (depth)
+        # or along the arc (width); half the longer side keeps the object within 2 sigma
+        self.cell_reach = 0.5 * np.maximum(self.cell_depth, width)
         self.gate = {d: float(gate_threshold(p.gate_probability, d)) for d in (1, 2)}
         cost = getattr(world.policy, "cost", None)
         self.cost = np.asarray(cost, dtype=np.float64) if cost is not None else 1.0 - np.eye(world.n_states)
@@ -285,13 +288,14 @@ class Tracker:
 
     def _meas_positions(self, m: Measurements, kin) -> tuple[np.ndarray, np.ndarray]:
         """Inertial position of each measurement (M, 2) and its spread [km] (M,); an
-        angles-only one is placed at its looked cell's centroid range along the bearing."""
+        angles-only one is placed where its bearing ray passes closest to its looked cell's
+        centroid (the ray crosses that cell: the object was seen in it)."""
         g = self.world.grid
         centroid = fixed_to_inertial(g.centroids[m.cell], kin.theta)
-        d = np.hypot(*(centroid - m.sensor_r).T)
+        u = np.stack([np.cos(m.z[:, 1]), np.sin(m.z[:, 1])], axis=1)
+        d = np.maximum(np.einsum("ij,ij->i", centroid - m.sensor_r, u), 1.0)
         angles = ~np.isfinite(self.sr[m.taker])
         rng_ = np.where(angles, d, m.z[:, 0])
-        u = np.stack([np.cos(m.z[:, 1]), np.sin(m.z[:, 1])], axis=1)
         spread = np.where(angles, self.cell_depth[m.cell] + g.r_outer[m.cell] * (g.theta_end - g.theta_start)[m.cell],
                           3.0 * np.where(angles, 0.0, self.sr[m.taker]) + 3.0 * self.sb[m.taker] * rng_)
         return m.sensor_r + rng_[:, None] * u, spread
@@ -348,8 +352,9 @@ class Tracker:
         tr.status = np.where((tr.status != LOST) & (tr.misses >= p.miss_limit), LOST, tr.status).astype(np.uint8)
         tr.status = confirm(tr.status, tr.hits, p.confirm_hits)
         # new tentative tracks, at each receiver, from the measurements no track took in cells the
-        # receiver has decided hold an object: its own, and its neighbours' range-bearing ones in
-        # cells where it measured nothing itself (an angles-only neighbour's bearing places nothing)
+        # receiver has decided hold an object: its own, and its neighbours' in cells where it
+        # measured nothing itself (an angles-only one placed at the looked cell's range, as for
+        # the taker: the cell it was decided in is the receiver's evidence too)
         used = np.zeros(len(d_m), dtype=bool)
         used[hit_d] = True
         start = np.empty(0, np.int64)
@@ -357,7 +362,7 @@ class Tracker:
             own = d_r == m.taker[d_m]
             key = d_r * N + m.cell[d_m]
             own_cells = np.unique(key[own])
-            ok = ~used & (own | (np.isfinite(self.sr[m.taker[d_m]]) & ~np.isin(key, own_cells)))
+            ok = ~used & (own | ~np.isin(key, own_cells))
             ok &= decided.reshape(-1)[key] & (decision.reshape(-1)[key] > 0)
             start = np.flatnonzero(ok)
         if len(start):
@@ -365,7 +370,7 @@ class Tracker:
             mpos, _ = self._meas_positions(m, kin)
             guess = np.hypot(*(mpos[mm] - m.sensor_r[mm]).T)
             x0, P0 = initial_state(m.z[mm], m.sensor_r[mm], self.sr[m.taker[mm]], self.sb[m.taker[mm]],
-                                   range_guess=guess, range_sigma_guess=0.5 * self.cell_depth[m.cell[mm]],
+                                   range_guess=guess, range_sigma_guess=self.cell_reach[m.cell[mm]],
                                    velocity_sigma_frac=p.velocity_sigma_frac)
             born = TrackTable.new(self.next_id, owner, x0, P0, self.world.object_ids[m.object_index[mm]],
                                   m.cell[mm], t_s)
