@@ -13,7 +13,9 @@ to hold an object, empty now, occupied by an off-GEO object at some step: README
 - ``track`` / ``confirmed``: the sensor had a track (any status) / a confirmed track whose
   predicted cell was that cell at some step;
 - ``present``: an off-GEO object was in the cell at the step the pair was last decided
-  "holds an object" (else the decision was wrong when it was made).
+  "holds an object" (else the decision was wrong when it was made);
+- ``held by a live track at the end``: a live track of the sensor predicts its object in
+  that cell at the last step (the track says the object is there; it is not).
 
 Writes ``diagnose.md`` beside this file (counts summed over runs) and prints it.
 """
@@ -71,6 +73,11 @@ def diagnose(scenario: str, config: str, seed: int) -> dict:
         decided_at[new] = k
         present_at_decision[new] = here[np.nonzero(new)[1]]
         prev = occ
+    held = np.zeros((S, N), dtype=bool)  # a live track of the sensor predicts its object in the cell at the end
+    if tr is not None and len(tr.tracks):
+        t = tr.tracks
+        ok = (t.cell >= 0) & (t.status != LOST)
+        held[t.sensor[ok], t.cell[ok]] = True
     final = rec.object_cells
     now = np.zeros(N, dtype=bool)
     now[final[final >= 0]] = True
@@ -85,6 +92,7 @@ def diagnose(scenario: str, config: str, seed: int) -> dict:
     out["own, tentative only"] = int((own[s_, c_] & track[s_, c_] & ~conf[s_, c_]).sum())
     out["own, confirmed"] = int((own[s_, c_] & conf[s_, c_]).sum())
     out["absent when decided"] = out["left_behind"] - out["present"]
+    out["held by a live track at the end"] = int(held[s_, c_].sum())
     return out
 
 
@@ -103,7 +111,7 @@ def main() -> int:
         numba.set_num_threads(1)
     seeds = run_seeds(args.seed, 20)[:args.runs]
     cols = ["left_behind", "not own", "own, no track", "own, tentative only", "own, confirmed",
-            "absent when decided"]
+            "absent when decided", "held by a live track at the end"]
     lines = [(f"Off-GEO false detections left behind at the end, {args.scenario}, first {args.runs} seeds of the "
               f"study (master seed {args.seed}), summed over runs; (sensor, cell) pairs."), "",
              "| configuration | " + " | ".join(cols) + " |", "|" + "---|" * (len(cols) + 1)]

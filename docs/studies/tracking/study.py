@@ -4,7 +4,8 @@
     python3 docs/studies/tracking/study.py --from-csv      # rebuild table.md and the figure, running nothing
 
 Runs every configuration below on ``leo-meo-mix`` (1 sidereal day, 60 s steps) and
-``sbss-paper`` (2 sidereal days at **60 s** steps, not its default 10 s: see the README)
+``sbss-paper`` (2 sidereal days at **60 s** steps, not its default 10 s: see the README),
+and the unlimited-budget identity, keplerian and tracking on ``sbss-paper-10s`` (its 10 s default),
 with the same R random seeds (run r gets ``ssa.core.seeds.run_seeds(seed, R)[r]`` in every
 configuration, so differences are paired) and writes, beside this file:
 
@@ -44,7 +45,12 @@ sys.path.insert(0, str(HERE.parents[2]))
 SCENARIOS = {
     "leo-meo-mix": {},  # its own 60 s step, 1 sidereal day
     "sbss-paper": {"simulation.step_s": 60.0},  # 2 sidereal days; 60 s instead of its 10 s default
+    "sbss-paper-10s": {},  # sbss-paper as built in (10 s): a subset of the configurations (README)
 }
+#: the built-in scenario each study scenario starts from
+BASE = {"sbss-paper-10s": "sbss-paper"}
+#: configurations run on a scenario when not all of them (the 10 s runs are 6 times longer)
+SCENARIO_CONFIGS = {"sbss-paper-10s": ("identity/unlimited", "keplerian/unlimited", "tracking/unlimited")}
 MODELS = {
     "identity": {},
     "keplerian": {"belief.transition": "keplerian-advection"},
@@ -84,7 +90,8 @@ def run_scenario(name: str, config: str, seed: int):
     """The validated scenario of one run."""
     from ssa.scenario import load_scenario, scenario_with
 
-    return scenario_with(load_scenario(name), {**SCENARIOS[name], **CONFIGS[config], "simulation.seed": int(seed)})
+    return scenario_with(load_scenario(BASE.get(name, name)),
+                         {**SCENARIOS[name], **CONFIGS[config], "simulation.seed": int(seed)})
 
 
 def offgeo_visited(world) -> tuple[np.ndarray, np.ndarray]:
@@ -442,6 +449,9 @@ def figure(series, path: Path) -> None:
                 col = colours[parts[0]]
                 ax.plot(hours, mean, color=col, ls="--" if rr else "-", label=label)
                 ax.fill_between(hours, mean - half, mean + half, color=col, alpha=0.2, lw=0)
+            if not ax.lines:  # nothing at this budget for this scenario
+                ax.set_visible(False)
+                continue
             ax.set_title(f"{sc}, looks per step: {b}")
             ax.set_xlabel("time [h]")
             ax.grid(alpha=0.3)
@@ -478,7 +488,7 @@ def main() -> int:
     ap.add_argument("--runs", type=int, default=20)
     ap.add_argument("--seed", type=int, default=12, help="master seed of the runs' random seeds")
     ap.add_argument("--workers", type=int, default=1, help="1: serial in this process; more: a process pool")
-    ap.add_argument("--only", nargs="*", choices=sorted(SCENARIOS), help="run only these scenarios (keep the others)")
+    ap.add_argument("--only", nargs="*", choices=list(SCENARIOS), help="run only these scenarios (keep the others)")
     ap.add_argument("--configs", nargs="*", choices=list(CONFIGS), help="run only these configurations")
     ap.add_argument("--out", default=str(HERE))
     ap.add_argument("--from-csv", action="store_true", help="rebuild table.md and the figure from the saved csv files")
@@ -491,9 +501,10 @@ def main() -> int:
             importlib.import_module(mod)  # load the simulator now: every run of this process uses this code
         code = code_version()
         todo = [s for s in SCENARIOS if not args.only or s in args.only]
-        configs = [c for c in CONFIGS if not args.configs or c in args.configs]
         for sc in todo:  # one batch per (scenario, configuration), saved as soon as it is done
-            for c in configs:
+            for c in SCENARIO_CONFIGS.get(sc, CONFIGS):
+                if args.configs and c not in args.configs:
+                    continue
                 items = [(sc, c, seed) for seed in seeds]
                 results = measure_many(items, args.workers, progress=True)
                 rows, srows, orows = [], [], []
