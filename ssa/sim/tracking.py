@@ -309,6 +309,7 @@ class Tracker:
         # deliveries: measurement r -> every sensor linked to its taker (itself included)
         d_m, d_r = np.nonzero(links[m.taker]) if len(m) else (np.empty(0, np.int64), np.empty(0, np.int64))
         hit_t = hit_d = np.empty(0, np.int64)
+        gated = np.zeros(len(d_m), dtype=bool)  # inside the gate of some track of its receiver
         if T and len(d_m):
             active = np.flatnonzero(tr.status != LOST)
             mpos, spread = self._meas_positions(m, kin)
@@ -331,6 +332,7 @@ class Tracker:
             inside = d2 <= np.where(angles, self.gate[1], self.gate[2])
             meas_miss = np.where(angles_d, self.gate[1], self.gate[2])
             hit_t, hit_d = gnn(ti[inside], di[inside], d2[inside], T, len(d_m), self.gate[2], meas_miss)
+            gated[di[inside]] = True
         if len(hit_t):
             mm = d_m[hit_d]
             res = ukf_update(tr.x[hit_t], tr.P[hit_t], m.z[mm], m.sensor_r[mm], self.sr[m.taker[mm]],
@@ -359,10 +361,14 @@ class Tracker:
         used[hit_d] = True
         start = np.empty(0, np.int64)
         if len(d_m):
-            own = d_r == m.taker[d_m]
             key = d_r * N + m.cell[d_m]
-            own_cells = np.unique(key[own])
-            ok = ~used & (own | ~np.isin(key, own_cells))
+            # one taker's measurements per (receiver, cell): its own if it has any, else the
+            # first neighbour's (two sensors measuring the same objects would start two tracks
+            # each); none inside a gate of its tracks (a track holds that object already)
+            rank = np.where(d_r == m.taker[d_m], -1, m.taker[d_m])
+            first = np.full(self.S * N, np.iinfo(np.int64).max)
+            np.minimum.at(first, key, rank)
+            ok = ~used & ~gated & (rank == first[key])
             ok &= decided.reshape(-1)[key] & (decision.reshape(-1)[key] > 0)
             start = np.flatnonzero(ok)
         if len(start):
