@@ -82,10 +82,9 @@ def test_every_tracking_run_finishes_with_a_bounded_track_table(runs):
 
 
 @pytest.mark.xfail(strict=True, reason=(
-    "measured (docs/studies/tracking, code 3559802, these 20 seeds): left behind 31.2 [28.5, 33.9] per run "
-    "(identity) vs 11.4 [9.4, 13.5] (tracking), ratio of means 2.72 [2.35, 3.20] (paired bootstrap); in 5 "
-    "seeds, 43 of tracking's 57 left-behind pairs were decided 'holds an object' when no off-GEO object was in "
-    "the cell (occupancy carried by tracks off their object), 16 from neighbours' looks only "
+    "measured (docs/studies/tracking, code 6cbb073, these 20 seeds): left behind 31.2 [28.5, 33.9] per run "
+    "(identity) vs 7.55 (tracking), ratio of means 4.13 [3.56, 4.91] (paired bootstrap): short of 5x. What is "
+    "left: occupancy carried by tracks off their object and cells decided while no tracked object was there "
     "(docs/studies/tracking/README.md, diagnose.md)"))
 def test_a_tracking_cuts_off_geo_false_detections_left_behind_fivefold(study, runs):
     ident, track = study.finite_pairs(runs["identity/unlimited"]["left_behind"],
@@ -105,10 +104,10 @@ def test_b_tracking_keeps_custody_of_off_geo_objects_80_percent_of_the_time(runs
 
 
 @pytest.mark.xfail(strict=True, reason=(
-    "measured (docs/studies/tracking, code 3559802, these 20 seeds): 73 % of the tracked off-GEO objects of a run "
-    "keep custody >= 80 % of the time after their first track (LEO 62 %, MEO 96 %, HEO/GTO 71 %); the mean over "
-    "objects is 0.844 (test_b), but the issue asks it of each object. LEO tracks die between passes or wander off "
-    "their object (docs/studies/tracking/README.md)"))
+    "measured (docs/studies/tracking, code 6cbb073, these 20 seeds): 77 % of the tracked off-GEO objects of a run "
+    "keep custody >= 80 % of the time after their first track; the mean over objects is 0.851 (test_b), but the "
+    "issue asks it of each object: LEO tracks die between passes or wander off their object "
+    "(docs/studies/tracking/README.md)"))
 def test_b_each_off_geo_object_is_in_custody_80_percent_of_the_time(runs):
     r = runs["tracking/unlimited"]
     done = r["diverged"] == 0
@@ -127,11 +126,6 @@ def test_c_tracking_does_not_raise_geo_errors(study, runs):
     assert p_more >= 0.05 or diff <= 0, f"tracking above identity: p = {p_more:.3g}"
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "measured (docs/studies/tracking, code 3559802, these 20 seeds): errors at the end 66.0 [59.0, 73.0] (risk) "
-    "vs 69.5 [62.4, 76.5] (round-robin), paired difference -3.45 [-12.30, 5.40]; risk fewer in 11, more in 9 of "
-    "20 (one-sided sign test p = 0.41): the risk choice keeps custody better (0.63 vs 0.47) but that does not "
-    "reach the end-of-run error count"))
 def test_d_risk_allocation_beats_round_robin_at_two_looks_per_step(study, runs):
     risk, robin = study.finite_pairs(runs["tracking/2"]["errors"], runs["tracking/2/round-robin"]["errors"])
     assert len(risk) >= RUNS // 2
