@@ -156,8 +156,9 @@ def _interrupt_when_runs_finished(tmp_path, engine: list[str], sig: int, finishe
     rec, out, summ = tmp_path / "rec", tmp_path / "runs.csv", tmp_path / "summary.csv"
     rec.mkdir()
     env = {**os.environ, "PYTHONPATH": str(Path(__file__).parents[2])}
+    # runs long enough (12 h each) that 40 of them cannot all finish before the signal
     proc = subprocess.Popen([sys.executable, "-m", "cli.main", "montecarlo", SMALL, "--runs", "40", "--duration",
-                             "7200", *engine, "-q", "--record-dir", str(rec), "-o", str(out), "--summary", str(summ)],
+                             "43200", *engine, "-q", "--record-dir", str(rec), "-o", str(out), "--summary", str(summ)],
                             cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.time() + 120
     while time.time() < deadline and len(list(rec.glob("*.mcap"))) < finished and proc.poll() is None:
