@@ -156,9 +156,8 @@ def _interrupt_when_runs_finished(tmp_path, engine: list[str], sig: int, finishe
     rec, out, summ = tmp_path / "rec", tmp_path / "runs.csv", tmp_path / "summary.csv"
     rec.mkdir()
     env = {**os.environ, "PYTHONPATH": str(Path(__file__).parents[2])}
-    # runs long enough (12 h each) that 40 of them cannot all finish before the signal
     proc = subprocess.Popen([sys.executable, "-m", "cli.main", "montecarlo", SMALL, "--runs", "40", "--duration",
-                             "43200", *engine, "-q", "--record-dir", str(rec), "-o", str(out), "--summary", str(summ)],
+                             "7200", *engine, "-q", "--record-dir", str(rec), "-o", str(out), "--summary", str(summ)],
                             cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     deadline = time.time() + 120
     while time.time() < deadline and len(list(rec.glob("*.mcap"))) < finished and proc.poll() is None:
@@ -170,9 +169,7 @@ def _interrupt_when_runs_finished(tmp_path, engine: list[str], sig: int, finishe
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
 def test_interrupted_study_writes_the_finished_runs_and_exits_130(tmp_path, sig):
-    # two recordings: the first run's result has then surely reached the parent (one worker
-    # takes the next task only after returning the last; a file alone can precede its result)
-    proc, stdout, stderr, out, rec = _interrupt_when_runs_finished(tmp_path, ["--workers", "1"], sig, finished=2)
+    proc, stdout, stderr, out, rec = _interrupt_when_runs_finished(tmp_path, ["--workers", "1"], sig)
     assert proc.returncode == 130, stderr
     assert "interrupted after" in stderr and "Traceback" not in stderr
     t = Table.read_csv(out)
