@@ -310,9 +310,9 @@ class Tracker:
         d_m, d_r = np.nonzero(links[m.taker]) if len(m) else (np.empty(0, np.int64), np.empty(0, np.int64))
         hit_t = hit_d = np.empty(0, np.int64)
         gated = np.zeros(len(d_m), dtype=bool)  # inside the gate of some track of its receiver
+        mpos, spread = self._meas_positions(m, kin) if len(m) else (np.empty((0, 2)), np.empty(0))
         if T and len(d_m):
             active = np.flatnonzero(tr.status != LOST)
-            mpos, spread = self._meas_positions(m, kin)
             reach = 3.0 * np.sqrt(np.trace(tr.P[active][:, :2, :2], axis1=1, axis2=2))
             angles_d = ~np.isfinite(self.sr[m.taker[d_m]])
             pairs = []
@@ -373,7 +373,6 @@ class Tracker:
             start = np.flatnonzero(ok)
         if len(start):
             mm, owner = d_m[start], d_r[start]
-            mpos, _ = self._meas_positions(m, kin)
             guess = np.hypot(*(mpos[mm] - m.sensor_r[mm]).T)
             x0, P0 = initial_state(m.z[mm], m.sensor_r[mm], self.sr[m.taker[mm]], self.sb[m.taker[mm]],
                                    range_guess=guess, range_sigma_guess=self.cell_reach[m.cell[mm]],
