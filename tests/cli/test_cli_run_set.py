@@ -1,0 +1,38 @@
+"""``ssa-sim run --set PATH=VALUE``: values read as TOML, checked by the scenario schema,
+bad ones refused with exit 2 naming the path, and no recording left behind."""
+
+from __future__ import annotations
+
+import pytest
+from mcap.reader import make_reader
+
+from cli.main import main
+
+
+@pytest.mark.parametrize("item, words", [
+    ("tracking.enabld=true", ["tracking.enabld", "did you mean 'enabled'"]),
+    ("tracking.looks_per_step=0", ["tracking.looks_per_step", ">= 1"]),
+    ("tracking.allocation=greedy", ["tracking.allocation"]),
+    ("sensors[0].measurement.range_sigma_km=-1.0", ["sensors", "range_sigma_km"]),
+    ("sensors[0].measurement.range_sigma_km=nan", ["range_sigma_km", "> 0"]),
+    ("tracking.enabled", ["--set", "PATH=VALUE"]),
+    ("=true", ["--set", "PATH=VALUE"]),
+])
+def test_bad_set_exits_2_naming_it(item, words, tmp_path, capsys, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    rc = main(["run", "leo-meo-mix", "--duration", "600", "--set", item, "-q"])
+    err = capsys.readouterr().err
+    assert rc == 2 and "Traceback" not in err
+    for w in words:
+        assert w in err, (w, err)
+    assert not list(tmp_path.iterdir())  # nothing written
+
+
+def test_set_turns_tracking_on_and_the_recording_has_its_topics(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    out = tmp_path / "t.mcap"
+    assert main(["run", "leo-meo-mix", "--duration", "1800", "--set", "tracking.enabled=true",
+                 "--set", "sensors[3].measurement.range_sigma_km=inf", "-o", str(out), "-q"]) == 0
+    with open(out, "rb") as fh:
+        topics = {c.topic for c in make_reader(fh).get_summary().channels.values()}
+    assert {"/ssa/tracks", "/ssa/measurements"} <= topics
