@@ -39,7 +39,7 @@ from ssa.track.iod import initial_state
 from ssa.track.looks import innovation_renyi_gain, objects_in_looks, visible
 from ssa.track.measurement import sample_measurements
 from ssa.track.records import SEARCH_LOOK, TRACK_LOOK, Measurements, TrackingStep
-from ssa.track.tracks import CONFIRMED, LOST, TrackTable, confirm
+from ssa.track.tracks import CONFIRMED, LOST, TENTATIVE, TrackTable, confirm
 from ssa.track.ukf import UKFParams, innovation, predict_measurement, ukf_predict, ukf_update
 from ssa.track.values import categorical_renyi_gain, position_miss_probability, ternary_look_value, track_look_value
 
@@ -112,6 +112,7 @@ class Tracker:
         order = np.argsort(world.object_ids, kind="stable")
         self._obj_order, self._obj_sorted = order, np.asarray(world.object_ids)[order]
         self._looked = np.zeros(0, dtype=bool)  # (T,) tracks looked at by their own sensor this step
+        self.filled = np.empty(0, np.int64)  # flat rows a track's belief was moved into this step
 
     def _eps(self, cells: np.ndarray) -> np.ndarray:
         """Position tolerance [km] (T,) of tracks predicted in ``cells`` (-1: outside the domain)."""
@@ -123,54 +124,70 @@ class Tracker:
         """Drop last step's lost tracks, predict the rest to t, move the tracks' occupancy in
         the belief maps ``logp`` (S*N, K) in place; returns the changed flat rows.
 
-        Tentative tracks move occupancy too: a track starts only in a cell its sensor has
-        decided holds an object, from a measurement of an object in it, so the cell's
-        "occupied" is that object's (left behind, it would be a false detection).
+        A track starts in a cell its sensor has decided holds an object, from a measurement
+        of an object in it, so that cell's "occupied" is the track's object's: the track
+        *holds* it (tentative tracks too: left behind, it would be a false detection). A
+        holding track that changes cell carries the belief into the new cell and leaves the
+        prior behind; one leaving the domain takes the belief along and holds no cell until
+        it is back inside with its position known to within its tolerance (P(error >
+        epsilon) <= ``lost_probability``), when it puts the belief into its predicted cell.
+        ``self.filled`` keeps the rows this step's moves wrote a track's belief into.
         """
         t, N = self.tracks, self.N
         vac_candidates = [np.empty(0, np.int64)]
         reopen = np.empty(0, np.int64)
         if len(t):
             lost = t.status == LOST
-            held = lost & (t.cell >= 0)
+            held = lost & (t.cell >= 0) & t.holds
             vac_candidates.append(t.sensor[held] * N + t.cell[held])
-            if lost.any() and k > 0:
-                reopen = self._search_region(t.select(lost), kin)
+            if held.any() and k > 0:  # a track that knew its cell reopens where its object may be
+                reopen = self._search_region(t.select(held), kin)
             t = t.select(~lost)
-        src = dst = np.empty(0, np.int64)
+        src = dst = dep = np.empty(0, np.int64)
+        dep_logp = np.empty((0, logp.shape[1]))
         if len(t) and k > 0:
             x, P = ukf_predict(t.x, t.P, self.world.step_s, self.ukf)
             cell = self.world.grid.cell_of(inertial_to_fixed(x[:, :2], kin.theta))
-            # a confirmed track whose position is no longer known to within epsilon (by default
-            # half its cell's smaller side) is lost; a tentative one, wide by construction, is
+            # known: the position is known to within epsilon (by default half the predicted
+            # cell's smaller side: beyond it the track no longer knows its cell). A confirmed
+            # track that no longer knows it is lost; a tentative one, wide by construction, is
             # lost by its misses only
-            newly_lost = (t.status == CONFIRMED) & _miss_above(_scaled(P, self._eps(cell)), 1.0,
-                                                                self.p.lost_probability)
-            moved = ~newly_lost & (cell != t.cell) & (t.cell >= 0)
+            known = ~_miss_above(_scaled(P, self._eps(cell)), 1.0, self.p.lost_probability)
+            newly_lost = (t.status == CONFIRMED) & ~known
+            moved = ~newly_lost & (cell != t.cell) & (t.cell >= 0) & t.holds
             carried = moved & (cell >= 0)
+            taken = moved & ~carried  # leaves the domain: no cell to carry the belief into
             src = t.sensor[carried] * N + t.cell[carried]
             dst = t.sensor[carried] * N + cell[carried]
+            t.belief[taken] = logp[t.sensor[taken] * N + t.cell[taken]]
+            deposit = ~newly_lost & ~t.holds & known & (cell >= 0)
+            dep = t.sensor[deposit] * N + cell[deposit]
+            dep_logp = t.belief[deposit]
             vac_candidates.append(t.sensor[moved] * N + t.cell[moved])
+            t.holds = (t.holds & ~taken) | deposit
             t.x, t.P = x, P
             t.cell = np.where(newly_lost, t.cell, cell)
             t.status = np.where(newly_lost, LOST, t.status).astype(np.uint8)
         self.tracks = t
-        live = (t.status != LOST) & (t.cell >= 0)
+        live = (t.status != LOST) & (t.cell >= 0) & t.holds
         occupied = t.sensor[live] * N + t.cell[live]
+        filled = np.concatenate([dst, dep])
         vac = np.unique(np.concatenate(vac_candidates))
         vac = vac[~np.isin(vac, occupied) | np.isin(vac, src)]
-        vac = vac[~np.isin(vac, dst)]
+        vac = vac[~np.isin(vac, filled)]
         # cells the lost objects may be in, believed empty: back to the prior, to be searched again
         if len(reopen):
             keep = (probabilities(logp[reopen])[:, 0] > 0.5) & np.any(logp[reopen] != self.prior_logp[reopen % N],
                                                                        axis=1)
             reopen = reopen[keep]
-        reopen = reopen[~np.isin(reopen, dst) & ~np.isin(reopen, occupied)]
+        reopen = reopen[~np.isin(reopen, filled) & ~np.isin(reopen, occupied)]
         vac = np.union1d(vac, reopen)
         carried_logp = logp[src].copy()
         logp[vac] = self.prior_logp[vac % N]
         logp[dst] = carried_logp
-        return np.unique(np.concatenate([vac, dst]))
+        logp[dep] = dep_logp
+        self.filled = np.unique(filled)
+        return np.unique(np.concatenate([vac, filled]))
 
     def _search_region(self, lost: TrackTable, kin) -> np.ndarray:
         """Flat rows (sensor * N + cell) of the cells a lost track's object may be in at t: the
@@ -352,7 +369,12 @@ class Tracker:
         missed = looked & ~hit & (tr.status != LOST)
         tr.misses[missed] += 1
         tr.status = np.where((tr.status != LOST) & (tr.misses >= p.miss_limit), LOST, tr.status).astype(np.uint8)
-        tr.status = confirm(tr.status, tr.hits, p.confirm_hits)
+        ready = (tr.status == TENTATIVE) & (tr.hits >= p.confirm_hits)
+        known = np.zeros(T, dtype=bool)
+        if ready.any():  # confirmed only once its position is known to within its tolerance
+            r = np.flatnonzero(ready)
+            known[r] = ~_miss_above(_scaled(tr.P[r], self._eps(tr.cell[r])), 1.0, p.lost_probability)
+        tr.status = confirm(tr.status, tr.hits, p.confirm_hits, known)
         # new tentative tracks, at each receiver, from the measurements no track took in cells the
         # receiver has decided hold an object: its own, and its neighbours' in cells where it
         # measured nothing itself (an angles-only one placed at the looked cell's range, as for

@@ -35,13 +35,15 @@ class TrackTable:
     object_id: np.ndarray  # (T,) int64 true object of the last associated measurement (-1 none); evaluation only
     cell: np.ndarray  # (T,) int64 predicted cell at the last predict (-1 outside the domain)
     born_s: np.ndarray  # (T,) float64 time the track was started [s]
+    holds: np.ndarray  # (T,) bool: its cell's belief map row is its object's (it carries it on a move)
+    belief: np.ndarray  # (T, K) float64 log belief it took along while it could not say its cell
 
     @classmethod
     def empty(cls) -> "TrackTable":
         return cls(ids=np.empty(0, np.int64), sensor=np.empty(0, np.int64), status=np.empty(0, np.uint8),
                    x=np.empty((0, 4)), P=np.empty((0, 4, 4)), hits=np.empty(0, np.int64),
                    misses=np.empty(0, np.int64), object_id=np.empty(0, np.int64), cell=np.empty(0, np.int64),
-                   born_s=np.empty(0))
+                   born_s=np.empty(0), holds=np.empty(0, bool), belief=np.empty((0, 3)))
 
     def __len__(self) -> int:
         return len(self.ids)
@@ -58,18 +60,25 @@ class TrackTable:
     @classmethod
     def new(cls, first_id: int, sensor: np.ndarray, x: np.ndarray, P: np.ndarray, object_id: np.ndarray,
             cell: np.ndarray, t: float) -> "TrackTable":
-        """M tentative tracks with ids first_id, first_id + 1, ... and one hit each."""
+        """M tentative tracks with ids first_id, first_id + 1, ... and one hit each, each
+        holding its cell (started where its sensor decided an object is)."""
         m = len(sensor)
         return cls(ids=np.arange(first_id, first_id + m, dtype=np.int64), sensor=sensor.astype(np.int64),
                    status=np.full(m, TENTATIVE, np.uint8), x=x, P=P, hits=np.ones(m, np.int64),
                    misses=np.zeros(m, np.int64), object_id=object_id.astype(np.int64),
-                   cell=cell.astype(np.int64), born_s=np.full(m, float(t)))
+                   cell=cell.astype(np.int64), born_s=np.full(m, float(t)), holds=np.ones(m, bool),
+                   belief=np.zeros((m, 3)))
 
 
-def confirm(status: np.ndarray, hits: np.ndarray, confirm_hits: int) -> np.ndarray:
-    """Status (T,) after the M-hits rule: a tentative track with ``hits >= confirm_hits`` is confirmed."""
+def confirm(status: np.ndarray, hits: np.ndarray, confirm_hits: int, localised: np.ndarray | None = None) -> np.ndarray:
+    """Status (T,) after the M-hits rule: a tentative track with ``hits >= confirm_hits`` (and,
+    where ``localised`` (T,) bool is given, whose position is known to within its tolerance)
+    is confirmed."""
     out = status.copy()
-    out[(status == TENTATIVE) & (hits >= confirm_hits)] = CONFIRMED
+    ok = (status == TENTATIVE) & (hits >= confirm_hits)
+    if localised is not None:
+        ok &= localised
+    out[ok] = CONFIRMED
     return out
 
 

@@ -16,7 +16,9 @@ from ssa.io.writer import Recorder
 from ssa.scenario import load_scenario, scenario_with
 from ssa.sim.build import build_world
 from ssa.sim.loop import Simulation, simulate
-from ssa.track.tracks import CONFIRMED, LOST, TENTATIVE, TrackTable
+from orbits.earth import fixed_to_inertial
+from ssa.sim.tracking import _miss_above, _scaled
+from ssa.track.tracks import CONFIRMED, LOST, TENTATIVE, TrackTable, confirm
 
 TWO_HOURS = {"simulation.duration_s": 7200.0}
 
@@ -218,6 +220,64 @@ def test_tentative_track_moves_occupancy_too():
     new_cell = int(sim.tracker.tracks.cell[0])
     assert set(changed.tolist()) == {cell, new_cell}
     assert probabilities(sim.logp[new_cell][None])[0, 2] == pytest.approx(0.95)
+
+
+def test_track_leaving_the_domain_takes_its_belief_along_and_puts_it_back_on_return():
+    """A holding track predicted outside the domain leaves the prior in its cell and keeps the
+    belief; back inside with its position known, it puts the belief into its predicted cell."""
+    world, _ = _world(**{"tracking.enabled": True})
+    sim = Simulation(world)
+    sim.step()
+    g, N = world.grid, world.grid.n_cells
+    cell = int(np.flatnonzero(g.r_outer == g.r_outer.max())[0])  # a cell of the outer ring
+    tr = _fake_track(sim, 0, cell)
+    r = tr.x[0, :2]
+    tr.x[0, 2:] = 200.0 * r / np.hypot(*r)  # 200 km/s outwards: out of the domain in one step
+    sim.tracker.tracks = tr
+    marked = np.log(np.array([0.01, 0.98, 0.01]))
+    sim.logp[cell] = marked
+    kin = sim.propagate(sim.k * world.step_s)
+    changed = sim.tracker.predict(kin, sim.logp, sim.k)
+    t = sim.tracker.tracks
+    assert t.cell[0] == -1 and not t.holds[0] and t.status[0] == CONFIRMED
+    assert changed.tolist() == [cell] and np.allclose(sim.logp[cell], log_belief(world.prior)[cell])
+    assert np.allclose(t.belief[0], marked)
+    # back inside, at rest at a LEO cell's centroid with a tight covariance (it falls ~14 km in
+    # the predict's step and stays in that cell): the belief goes there
+    back = int(np.flatnonzero(g.r_inner < 8000.0)[3])
+    sim.k += 1
+    kin = sim.propagate(sim.k * world.step_s)
+    t.x[0] = np.r_[fixed_to_inertial(g.centroids[back][None], kin.theta)[0], 0.0, 0.0]
+    changed = sim.tracker.predict(kin, sim.logp, sim.k)
+    t = sim.tracker.tracks
+    assert t.holds[0] and t.cell[0] == back and changed.tolist() == [back]
+    assert np.allclose(probabilities(sim.logp[back][None])[0], np.exp(marked))
+
+
+def test_confirmation_waits_for_a_known_position():
+    """M hits confirm a tentative track only once P(error > epsilon) <= lost_probability: a
+    track confirmed while it does not know its cell would be lost at the next predict."""
+    status = np.full(4, TENTATIVE, np.uint8)
+    hits = np.array([3, 3, 2, 5])
+    known = np.array([True, False, True, True])
+    assert confirm(status, hits, 3, known).tolist() == [CONFIRMED, TENTATIVE, TENTATIVE, CONFIRMED]
+    assert confirm(status, hits, 3).tolist() == [CONFIRMED, CONFIRMED, TENTATIVE, CONFIRMED]
+    # in the loop: no confirmed track is wider than its tolerance when it is confirmed
+    world, _ = _world(**{"tracking.enabled": True})
+    sim = Simulation(world)
+    seen = 0
+    for _ in range(world.n_steps):
+        before = sim.tracker.tracks.status.copy() if len(sim.tracker.tracks) else np.empty(0, np.uint8)
+        ids_before = sim.tracker.tracks.ids.copy()
+        sim.step()
+        t = sim.tracker.tracks
+        was_tentative = np.isin(t.ids, ids_before[before == TENTATIVE])
+        new = was_tentative & (t.status == CONFIRMED)
+        if new.any():
+            eps = sim.tracker._eps(t.cell[new])
+            assert not _miss_above(_scaled(t.P[new], eps), 1.0, world.tracking.lost_probability).any()
+            seen += int(new.sum())
+    assert seen > 0
 
 
 def test_docs_tracking_topics_example_runs(tracked, tmp_path, monkeypatch):

@@ -79,7 +79,7 @@ SERIES_EVERY = 20  # steps between the samples of the error series
 #: the per-run measures of :func:`measure_run`, in runs.csv order
 MEASURES = (
     "errors", "missed", "false", "misclassified", "errors_per_sensor",
-    "left_behind", "left_behind_cells", "left_behind_per_sensor", "false_elsewhere",
+    "left_behind", "left_behind_cells", "left_behind_per_sensor", "false_crossed", "false_elsewhere",
     "geo_errors", "offgeo_objects", "offgeo_tracked", "custody_mean", "custody_min", "custody_pooled",
     "custody_ge80", "rmse_mean_km", "rmse_median_km", "search_looks", "track_looks", "tracks_mean",
     "tracks_end", "max_tracks", "diverged", "diverged_step", "wall_s",
@@ -122,7 +122,12 @@ TRACK_CAP = 1000
 def _simulate_capped(world):
     """``ssa.sim.loop.simulate`` (no recording) stopped after the step at which the track
     table holds more than :data:`TRACK_CAP` tracks; returns (result, that step or -1, the
-    largest track table seen)."""
+    largest track table seen, left (S, N) bool).
+
+    ``left``: per (sensor, cell), whether the step its map last turned to "holds an object"
+    (decided, class F or G) had an off-GEO object in the cell, or a track's move put the
+    belief there (``Tracker.filled``): such a decision, stale at the end, is one an object
+    (or a track following it) left behind."""
     import time
 
     from ssa.core.belief import probabilities
@@ -136,10 +141,27 @@ def _simulate_capped(world):
         from ssa.sim.tracking import TrackingTotals
 
         totals = TrackingTotals(T, S, world.object_ids)
+    from ssa.core.outcomes import is_geo
+
+    off = ~is_geo(world.objects.a, world.objects.e)
+    N = sim.N
+    prev = np.zeros((S, N), dtype=bool)
+    left = np.zeros((S, N), dtype=bool)
     t0 = time.perf_counter()
     diverged, biggest, k = -1, 0, 0
     for k in range(T):
         rec = sim.step()
+        says = sim.decided & (sim.decision > 0)
+        new = says & ~prev
+        if new.any():
+            here = np.zeros(N, dtype=bool)
+            oc = rec.object_cells[off]
+            here[oc[oc >= 0]] = True
+            cause = np.broadcast_to(here, (S, N)).copy()
+            if sim.tracker is not None:
+                cause.reshape(-1)[sim.tracker.filled] = True
+            left[new] = cause[new]
+        prev = says
         for n in METRIC_NAMES:
             store[n][k] = getattr(rec.metrics, n)
         if totals is not None:
@@ -156,7 +178,7 @@ def _simulate_capped(world):
         final_decided=sim.decided.copy(), final_decision=sim.decision.copy(), final_n_obs=sim.n_obs,
         final_object_cells=sim.last_object_cells.copy(), first_correct_by_sensor=sim.times.first_correct_by.copy(),
         extra={"tracking": totals.as_dict()} if totals is not None else {})
-    return res, diverged, biggest
+    return res, diverged, biggest, left
 
 
 def measure_run(item: tuple) -> dict:
@@ -169,10 +191,13 @@ def measure_run(item: tuple) -> dict:
 
     - ``missed``, ``false``, ``misclassified``, ``errors``: the loop's counts summed over sensors;
       ``errors_per_sensor`` is their sum divided by the number of sensors;
-    - ``left_behind``: (sensor, cell) pairs decided to hold an object (class F or G) where the
+    - ``false_crossed``: (sensor, cell) pairs decided to hold an object (class F or G) where the
       cell is empty now and some off-GEO object occupied it at some step of the run (summed over
-      sensors; ``left_behind_cells`` counts distinct cells, ``left_behind_per_sensor`` the mean
-      over sensors); ``false_elsewhere`` = ``false`` - ``left_behind``;
+      sensors); ``false_elsewhere`` = ``false`` - ``false_crossed``;
+    - ``left_behind``: those of ``false_crossed`` whose decision was made while an off-GEO object
+      was in the cell, or was put there by a track's move (``left`` of :func:`_simulate_capped`):
+      the others are false alarms made in an empty cell, which no object left behind
+      (``left_behind_cells`` counts distinct cells, ``left_behind_per_sensor`` the mean over sensors);
     - ``geo_errors``: (sensor, cell) pairs at the GEO objects' final cells decided wrongly
       (empty, or the other class than the cell's truth);
     - custody, per off-GEO object with a first track: custody_steps / steps_since_first_track
@@ -188,7 +213,7 @@ def measure_run(item: tuple) -> dict:
 
     name, config, seed = item
     world, _ = build_world(run_scenario(name, config, seed))
-    res, diverged_step, max_tracks = _simulate_capped(world)
+    res, diverged_step, max_tracks, left = _simulate_capped(world)
     m = res.metrics
     S = len(res.sensor_ids)
     geo, visited = offgeo_visited(world)
@@ -205,9 +230,11 @@ def measure_run(item: tuple) -> dict:
     out.update(missed=missed, false=false, misclassified=miscls, errors=missed + false + miscls)
     out["errors_per_sensor"] = out["errors"] / S
     says_object = res.final_decided & (res.final_decision > 0)  # (S, N)
-    lb = says_object & ((truth == 0) & visited)[None, :]
+    crossed = says_object & ((truth == 0) & visited)[None, :]
+    lb = crossed & left
     out.update(left_behind=float(lb.sum()), left_behind_cells=float(lb.any(axis=0).sum()),
-               left_behind_per_sensor=float(lb.sum()) / S, false_elsewhere=false - float(lb.sum()))
+               left_behind_per_sensor=float(lb.sum()) / S, false_crossed=float(crossed.sum()),
+               false_elsewhere=false - float(crossed.sum()))
     gc = np.unique(res.final_object_cells[geo & (res.final_object_cells >= 0)])
     wrong = res.final_decided[:, gc] & (res.final_decision[:, gc] != truth[gc][None, :])
     out["geo_errors"] = float(wrong.sum())
