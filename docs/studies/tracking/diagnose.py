@@ -1,11 +1,13 @@
-"""Why off-GEO false detections are left behind: each one at the end of a run, by cause.
+"""Where the false detections in cells crossed by off-GEO objects come from: each one at the
+end of a run, by cause.
 
     python3 docs/studies/tracking/diagnose.py [--runs 5] [--seed 12] [--scenario leo-meo-mix]
                                               [--configs identity/unlimited tracking/unlimited]
 
 Runs the first R seeds of the study (``run_seeds(seed, 20)[:R]``, the same seeds as
-study.py) step by step and, for every (sensor, cell) pair left behind at the end (decided
-to hold an object, empty now, occupied by an off-GEO object at some step: README), records:
+study.py) step by step and, for every (sensor, cell) pair counted in ``false_crossed`` at
+the end (decided to hold an object, empty now, occupied by an off-GEO object at some step:
+README), records:
 
 - ``own``: the sensor looked at the cell itself at some step (else its decision came only
   from its linked neighbours' observations fused into its map; a sensor starts tracks only
@@ -14,6 +16,8 @@ to hold an object, empty now, occupied by an off-GEO object at some step: README
   predicted cell was that cell at some step;
 - ``present``: an off-GEO object was in the cell at the step the pair was last decided
   "holds an object" (else the decision was wrong when it was made);
+- ``carried``: that step, a track's move wrote its belief into the cell (``Tracker.filled``);
+  ``left behind`` (the study's measure) is present or carried;
 - ``held by a live track at the end``: a live track of the sensor predicts its object in
   that cell at the last step (the track says the object is there; it is not).
 
@@ -52,6 +56,7 @@ def diagnose(scenario: str, config: str, seed: int) -> dict:
     visited = np.zeros(N, dtype=bool)
     decided_at = np.full((S, N), -1, dtype=np.int64)
     present_at_decision = np.zeros((S, N), dtype=bool)
+    carried_at_decision = np.zeros((S, N), dtype=bool)
     prev = np.zeros((S, N), dtype=bool)
     for k in range(world.n_steps):
         rec = sim.step(want_record=True)
@@ -72,6 +77,10 @@ def diagnose(scenario: str, config: str, seed: int) -> dict:
         new = occ & ~prev
         decided_at[new] = k
         present_at_decision[new] = here[np.nonzero(new)[1]]
+        filled = np.zeros(S * N, dtype=bool)
+        if sim.tracker is not None:
+            filled[sim.tracker.filled] = True
+        carried_at_decision[new] = filled.reshape(S, N)[new]
         prev = occ
     held = np.zeros((S, N), dtype=bool)  # a live track of the sensor predicts its object in the cell at the end
     if tr is not None and len(tr.tracks):
@@ -83,15 +92,17 @@ def diagnose(scenario: str, config: str, seed: int) -> dict:
     now[final[final >= 0]] = True
     lb = prev & (~now & visited)[None, :]
     s_, c_ = np.nonzero(lb)
-    out = {"left_behind": int(lb.sum())}
-    keys = {"own": own, "track": track, "confirmed": conf, "present": present_at_decision}
+    out = {"false in crossed cells": int(lb.sum())}
+    keys = {"own": own, "track": track, "confirmed": conf, "present": present_at_decision,
+            "carried": carried_at_decision}
     for name, a in keys.items():
         out[name] = int(a[s_, c_].sum())
-    out["not own"] = out["left_behind"] - out["own"]
+    out["not own"] = out["false in crossed cells"] - out["own"]
     out["own, no track"] = int((own[s_, c_] & ~track[s_, c_]).sum())
     out["own, tentative only"] = int((own[s_, c_] & track[s_, c_] & ~conf[s_, c_]).sum())
     out["own, confirmed"] = int((own[s_, c_] & conf[s_, c_]).sum())
-    out["absent when decided"] = out["left_behind"] - out["present"]
+    out["absent when decided"] = out["false in crossed cells"] - out["present"]
+    out["left behind"] = int((present_at_decision | carried_at_decision)[s_, c_].sum())
     out["held by a live track at the end"] = int(held[s_, c_].sum())
     return out
 
@@ -110,10 +121,10 @@ def main() -> int:
 
         numba.set_num_threads(1)
     seeds = run_seeds(args.seed, 20)[:args.runs]
-    cols = ["left_behind", "not own", "own, no track", "own, tentative only", "own, confirmed",
-            "absent when decided", "held by a live track at the end"]
-    lines = [(f"Off-GEO false detections left behind at the end, {args.scenario}, first {args.runs} seeds of the "
-              f"study (master seed {args.seed}), summed over runs; (sensor, cell) pairs."), "",
+    cols = ["false in crossed cells", "not own", "own, no track", "own, tentative only", "own, confirmed",
+            "absent when decided", "carried", "left behind", "held by a live track at the end"]
+    lines = [(f"False detections in cells crossed by off-GEO objects at the end, {args.scenario}, first {args.runs} "
+              f"seeds of the study (master seed {args.seed}), summed over runs; (sensor, cell) pairs."), "",
              "| configuration | " + " | ".join(cols) + " |", "|" + "---|" * (len(cols) + 1)]
     for c in args.configs:
         tot = {k: 0 for k in cols}

@@ -380,8 +380,8 @@ def tables(runs) -> str:
         n = len(_col(runs, sc, present[0], "seed"))
         out += [f"## {sc} ({n} seeds)", "",
                 ("| configuration | diverged runs | errors (sum) | per sensor | missed | false | misclassified "
-                 "| off-GEO left behind | GEO-cell errors | custody (mean over objects) | off-GEO tracked "
-                 "| RMSE median [km] | search looks | track looks |"), "|" + "---|" * 14]
+                 "| off-GEO left behind | false in crossed cells | GEO-cell errors | custody (mean over objects) "
+                 "| off-GEO tracked | RMSE median [km] | search looks | track looks |"), "|" + "---|" * 15]
         for c in present:
             def g(k, sc=sc, c=c):
                 return _col(runs, sc, c, k)
@@ -389,14 +389,14 @@ def tables(runs) -> str:
             dv = g("diverged")
             out.append(f"| {c} | {int(np.nansum(dv))}/{len(dv)} | {_ci(g('errors'))} | "
                        f"{_ci(g('errors_per_sensor'), 2)} | {_ci(g('missed'))} | {_ci(g('false'))} | "
-                       f"{_ci(g('misclassified'))} | {_ci(g('left_behind'))} | "
+                       f"{_ci(g('misclassified'))} | {_ci(g('left_behind'))} | {_ci(g('false_crossed'))} | "
                        f"{_ci(g('geo_errors'), 2)} | {_ci(g('custody_mean'), 3)} | "
                        f"{_ci(g('offgeo_tracked'))} / {_fmt(np.nanmean(g('offgeo_objects')), 0)} | "
                        f"{_ci(g('rmse_median_km'))} | {_ci(g('search_looks'), 0)} | {_ci(g('track_looks'), 0)} |")
         out += ["", (f"Paired against identity at the same budget ({sc}): mean difference [t 95 %]; left-behind "
                      "ratio = mean(identity) / mean(model) with a paired percentile-bootstrap 95 % interval."), "",
                 ("| model - identity | budget | errors | false | off-GEO left behind | GEO-cell errors "
-                 "| left-behind ratio identity / model |"), "|" + "---|" * 7]
+                 "| left-behind ratio identity / model | crossed-cell false ratio |"), "|" + "---|" * 8]
         for b in BUDGETS:
             base = f"identity/{b}"
             if base not in present:
@@ -408,8 +408,10 @@ def tables(runs) -> str:
                 d = {k: paired_t(_col(runs, sc, c, k), _col(runs, sc, base, k)) for k in
                      ("errors", "false", "left_behind", "geo_errors")}
                 r, lo, hi = ratio_of_means(_col(runs, sc, base, "left_behind"), _col(runs, sc, c, "left_behind"))
+                rc = ratio_of_means(_col(runs, sc, base, "false_crossed"), _col(runs, sc, c, "false_crossed"))
                 cells = " | ".join(f"{_fmt(v[0], 2)} [{_fmt(v[1], 2)}, {_fmt(v[2], 2)}]" for v in d.values())
-                out.append(f"| {m_} | {b} | {cells} | {_fmt(r, 2)} [{_fmt(lo, 2)}, {_fmt(hi, 2)}] |")
+                out.append(f"| {m_} | {b} | {cells} | {_fmt(r, 2)} [{_fmt(lo, 2)}, {_fmt(hi, 2)}] | "
+                           f"{_fmt(rc[0], 2)} [{_fmt(rc[1], 2)}, {_fmt(rc[2], 2)}] |")
         rr = [(b, f"tracking/{b}", f"tracking/{b}/round-robin") for b in ("8", "2")]
         rr = [x for x in rr if x[1] in present and x[2] in present]
         if rr:
