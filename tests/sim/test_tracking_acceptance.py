@@ -6,8 +6,12 @@ docs/studies/tracking/, fixed before anything was measured), never one chosen se
 configuration runs on the same seeds, so comparisons are paired. The measures are those of
 the study (``measure_run`` in docs/studies/tracking/study.py, definitions in its README):
 
-(a) off-GEO false detections left behind at the end: tracking cuts their mean over seeds by
-    at least 5x against identity (the ratio of the means);
+(a) off-GEO false detections left behind at the end (stale "holds an object" decisions made
+    while an off-GEO object was in the cell, or written there by a track's move): tracking
+    cuts their mean over seeds by at least 5x against identity (the ratio of the means); the
+    ordinary false alarms that fall in cells some object crossed (``false_crossed``, the
+    study's first count) are reported beside it, not tested (README: their floor is the
+    sequential rule's false-alarm rate);
 (b) custody: per run, the mean over the off-GEO objects that had a first track of
     custody_steps / steps_since_first_track; the mean of that over seeds is >= 0.8; and, as
     the issue words it, for each object: every tracked off-GEO object at >= 0.8;
@@ -81,18 +85,18 @@ def test_every_tracking_run_finishes_with_a_bounded_track_table(runs):
                              f"{int(runs[c]['max_tracks'].max())}"
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "measured (docs/studies/tracking, code 6cbb073, these 20 seeds): left behind 31.2 [28.5, 33.9] per run "
-    "(identity) vs 7.55 (tracking), ratio of means 4.13 [3.56, 4.91] (paired bootstrap): short of 5x. What is "
-    "left: occupancy carried by tracks off their object and cells decided while no tracked object was there "
-    "(docs/studies/tracking/README.md, diagnose.md)"))
 def test_a_tracking_cuts_off_geo_false_detections_left_behind_fivefold(study, runs):
     ident, track = study.finite_pairs(runs["identity/unlimited"]["left_behind"],
                                       runs["tracking/unlimited"]["left_behind"])
     assert len(track) >= RUNS // 2
     ident, track = ident.mean(), track.mean()
     assert ident > 0  # the identity model does leave them behind: the criterion is not empty
-    assert ident >= 5.0 * track, f"identity {ident:.2f}, tracking {track:.2f}: ratio {ident / max(track, 1e-9):.2f}"
+    crossed = [np.nanmean(runs[c]["false_crossed"]) for c in ("identity/unlimited", "tracking/unlimited")]
+    ratio, lo, hi = study.ratio_of_means(*study.finite_pairs(runs["identity/unlimited"]["left_behind"],
+                                                             runs["tracking/unlimited"]["left_behind"]))
+    # the paired bootstrap's 95 % interval of the ratio lies above 5, not just its estimate
+    assert lo >= 5.0, (f"identity {ident:.2f}, tracking {track:.2f}: ratio {ratio:.2f} [{lo:.2f}, {hi:.2f}] "
+                       f"(false detections in crossed cells {crossed[0]:.2f} / {crossed[1]:.2f})")
 
 
 def test_b_tracking_keeps_custody_of_off_geo_objects_80_percent_of_the_time(runs):
@@ -104,10 +108,10 @@ def test_b_tracking_keeps_custody_of_off_geo_objects_80_percent_of_the_time(runs
 
 
 @pytest.mark.xfail(strict=True, reason=(
-    "measured (docs/studies/tracking, code 6cbb073, these 20 seeds): 77 % of the tracked off-GEO objects of a run "
-    "keep custody >= 80 % of the time after their first track; the mean over objects is 0.851 (test_b), but the "
-    "issue asks it of each object: LEO tracks die between passes or wander off their object "
-    "(docs/studies/tracking/README.md)"))
+    "measured (docs/studies/tracking, code 87d7450, these 20 seeds): 81.5 % [76.4, 86.5] of the tracked off-GEO "
+    "objects of a run keep custody >= 80 % of the time after their first track (LEO 74.5 %, MEO 94.7 %), and no run "
+    "has all of them there; the mean over objects is 0.905 (test_b), but the issue asks it of each object: LEO "
+    "tracks outgrow their cells between radar passes and are lost (docs/studies/tracking/README.md)"))
 def test_b_each_off_geo_object_is_in_custody_80_percent_of_the_time(runs):
     r = runs["tracking/unlimited"]
     done = r["diverged"] == 0
