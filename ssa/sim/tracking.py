@@ -41,7 +41,8 @@ from ssa.track.measurement import sample_measurements
 from ssa.track.records import SEARCH_LOOK, TRACK_LOOK, Measurements, TrackingStep
 from ssa.track.tracks import CONFIRMED, LOST, TENTATIVE, TrackTable, confirm
 from ssa.track.ukf import UKFParams, innovation, predict_measurement, ukf_predict, ukf_update
-from ssa.track.values import categorical_renyi_gain, position_miss_probability, ternary_look_value, track_look_value
+from ssa.track.values import (categorical_renyi_gain, orbit_horizon, position_miss_probability, ternary_look_value,
+                              track_look_value)
 
 #: chi-square(2) quantile of a 3-sigma (99.73 %) position ellipse: custody
 CUSTODY_D2 = float(chi2.ppf(0.9973, 2))
@@ -219,6 +220,45 @@ class Tracker:
         _, S, Pxz = predict_measurement(t.x[idx], t.P[idx], kin.sensor_r[si], self.sr[si], self.sb[si], self.ukf)
         return idx, _post_covariance(t.P[idx], S, Pxz), innovation_renyi_gain(S, self.sr[si], self.sb[si])
 
+    def _look_values(self, P: np.ndarray, P_post: np.ndarray, eps: np.ndarray, c_obs: np.ndarray) -> np.ndarray:
+        """r0 - r1 (C,) of one more measurement of tracks with covariance P (C, 4, 4), P_post
+        after it, tolerance eps (C,) [km] and observation cost c_obs (C,): (6.14)-(6.16)
+        with the uniform cost (6.13). r0 - r1 <= m(P) - kappa c_obs, so a track whose miss
+        probability is negligible (upper bound below 1e-12 beyond the cost) gets -inf
+        without the exact quadrature."""
+        v = np.full(len(eps), -np.inf)
+        _, upper = _miss_bounds(_scaled(P, eps), 1.0)
+        w = np.flatnonzero(upper - self.p.kappa * c_obs > 1e-12)
+        if len(w):
+            v[w] = track_look_value(_scaled(P[w], eps[w]), _scaled(P_post[w], eps[w]), 1.0, c_e=(1.0, 1.0),
+                                    kappa=self.p.kappa, c_obs=c_obs[w])
+        return v
+
+    def _track_scores(self, ti: np.ndarray, P_post: np.ndarray, c_obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Scores (C,) and which candidates to keep (C,) bool, for looks at tracks ``ti`` (C,)
+        with P_post (C, 4, 4) after the look and observation costs c_obs (C,).
+
+        r0 - r1 now (seed 6.3.3), and one orbit ahead (:func:`orbit_horizon`): propagated
+        without and with the look, P and P_post give the risks of an estimate that must
+        still know its cell when the object comes round again (between two passes over a
+        ground sensor a LEO track otherwise outgrows its cell). A look that pays now is
+        scored by what it saves now; one that pays only ahead scores minus its observation
+        cost, below every look that pays now: it takes a look the budget has left over.
+        """
+        eps = self._eps(self.tracks.cell[ti])
+        P_now, x = self.tracks.P[ti], self.tracks.x[ti]
+        v = self._look_values(P_now, P_post, eps, c_obs)
+        with np.errstate(over="ignore", invalid="ignore"):  # a wide track's sigma points may escape:
+            _, Q0 = ukf_predict(x, P_now, orbit_horizon(x), self.ukf)  # its horizon is dropped below
+            _, Q1 = ukf_predict(x, P_post, orbit_horizon(x), self.ukf)
+        ok = np.flatnonzero(np.isfinite(Q0).all(axis=(1, 2)) & np.isfinite(Q1).all(axis=(1, 2)))
+        ahead = np.zeros(len(ti), dtype=bool)
+        if len(ok):
+            ahead[ok] = self._look_values(Q0[ok], Q1[ok], eps[ok], c_obs[ok]) > 0.0
+        later = ahead & ~(v > 0.0)
+        v = np.where(later, -self.p.kappa * c_obs, v)
+        return v, (v > 0.0) | later  # r1 < r0, now or one orbit ahead
+
     def allocate(self, fov_cells: list, want: list, J: np.ndarray, logp: np.ndarray, kin, k: int):
         """Spend each sensor's budget: returns (want (per sensor, bool over its field-of-regard
         cells), track looks (L_t,) track indices)."""
@@ -250,17 +290,7 @@ class Tracker:
             np.maximum.at(best, cell_group, g_cell)
             np.maximum.at(best, track_group, g_track)
             c_obs = best[track_group] - g_track  # (6.22): loss of gain against the sensor's best look
-            # r0 - r1 <= m(P_pred) - kappa c_obs: a track whose miss probability is negligible
-            # (upper bound below 1e-12) gains nothing from a look; the rest are evaluated exactly
-            v_track = np.full(len(ti), -np.inf)
-            eps = self._eps(self.tracks.cell[ti])
-            _, upper = _miss_bounds(_scaled(self.tracks.P[ti], eps), 1.0)
-            worth = upper - self.p.kappa * c_obs > 1e-12
-            if worth.any():
-                w = np.flatnonzero(worth)
-                v_track[w] = track_look_value(_scaled(self.tracks.P[ti[w]], eps[w]), _scaled(P_post[w], eps[w]), 1.0,
-                                              c_e=(1.0, 1.0), kappa=self.p.kappa, c_obs=c_obs[w])
-            keep = v_track > 0.0  # r1 < r0: one more measurement lowers the estimation risk
+            v_track, keep = self._track_scores(ti, P_post, c_obs)
             ti, track_group, v_track = ti[keep], track_group[keep], v_track[keep]
         if need_scores:
             group = np.concatenate([cell_group, track_group])

@@ -22,9 +22,11 @@ import math
 import numpy as np
 from scipy.special import erfc, logsumexp, xlogy
 
+from orbits.constants import MU_EARTH, SIDEREAL_DAY
 from ssa.core.checks import check_scalar
 
-__all__ = ["categorical_renyi_gain", "position_miss_probability", "ternary_look_value", "track_look_value"]
+__all__ = ["categorical_renyi_gain", "orbit_horizon", "position_miss_probability", "ternary_look_value",
+           "track_look_value"]
 
 # Gauss-Legendre rule of position_miss_probability: GL_NODES nodes per panel; panel
 # breakpoints where the erfc argument crosses ERFC_BREAKS and where the Gaussian
@@ -133,6 +135,20 @@ def track_look_value(P_pred, P_post, epsilon, c_e=(1.0, 1.0), kappa: float = 1.0
     if pp.shape != pq.shape:
         raise ValueError(f"P_pred and P_post must have the same shape; got {pp.shape}, {pq.shape}")
     return ce0 * position_miss_probability(pp, epsilon) - (ce1 * position_miss_probability(pq, epsilon) + kap * c)
+
+
+def orbit_horizon(x, mu: float = MU_EARTH, cap: float = SIDEREAL_DAY) -> np.ndarray:
+    """(T,) [s]: one orbital period of each planar state x (T, 4) [km, km/s], 2 pi sqrt(a^3 /
+    mu) with 1 / a = 2 / r - v^2 / mu (vis-viva), capped at ``cap`` [s]; an open orbit (1 / a
+    <= 0) gets ``cap``. The horizon at which a track look's value is also weighed: the
+    object comes round again after one period, and its track should still know its cell."""
+    x = np.asarray(x, dtype=np.float64).reshape(-1, 4)
+    r = np.hypot(x[:, 0], x[:, 1])
+    inv_a = 2.0 / np.maximum(r, 1e-9) - (x[:, 2] ** 2 + x[:, 3] ** 2) / mu
+    closed = inv_a > 0.0
+    period = np.full(len(x), float(cap))
+    period[closed] = np.minimum(2.0 * math.pi * np.sqrt(inv_a[closed] ** -3.0 / mu), cap)
+    return period
 
 
 def _likelihood(lik, k):

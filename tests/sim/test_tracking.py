@@ -280,6 +280,32 @@ def test_confirmation_waits_for_a_known_position():
     assert seen > 0
 
 
+def test_track_look_pays_now_or_one_orbit_ahead():
+    """A track look is a candidate when it lowers the estimation risk now (scored by that
+    reduction) or one orbital period ahead (scored minus its observation cost, below every
+    look that pays now); a track known well enough for the whole orbit is no candidate."""
+    world, _ = _world(**{"tracking.enabled": True})
+    sim = Simulation(world)
+    sim.step()
+    cell = int(np.flatnonzero(world.grid.r_inner < 8000.0)[0])
+    one = _fake_track(sim, 0, cell)
+    tr = TrackTable.new(1, np.zeros(3, np.int64), np.repeat(one.x, 3, axis=0), np.repeat(one.P, 3, axis=0),
+                        -np.ones(3), np.full(3, cell), 0.0)
+    tr.P = np.stack([np.diag([1e-6, 1e-6, 1e-12, 1e-12]),  # known for the whole orbit
+                     np.diag([25.0, 25.0, 2.5e-3, 2.5e-3]),  # known now (5 km), lost within an orbit
+                     np.diag([4e5, 4e5, 1e-4, 1e-4])])  # not known now (632 km)
+    tr.status[:] = CONFIRMED
+    sim.tracker.tracks = tr
+    post = np.stack([np.diag([1e-6, 1e-6, 1e-12, 1e-12])] * 3)  # what a (hypothetical) perfect look leaves
+    c_obs = np.full(3, 0.01)
+    v, keep = sim.tracker._track_scores(np.arange(3), post, c_obs)
+    assert keep.tolist() == [False, True, True]
+    assert v[1] == pytest.approx(-world.tracking.kappa * 0.01)  # pays only ahead: minus its cost
+    assert v[2] > 0.0  # pays now: r0 - r1 at this step
+    # the same look, scored by the one-step rule alone, is worth nothing for the second track
+    assert np.isneginf(sim.tracker._look_values(tr.P[1:2], post[1:2], sim.tracker._eps(tr.cell[1:2]), c_obs[1:2]))[0]
+
+
 def test_docs_tracking_topics_example_runs(tracked, tmp_path, monkeypatch):
     """The /ssa/tracks example of docs/recording.md runs on a tracking recording."""
     import re

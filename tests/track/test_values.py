@@ -209,3 +209,30 @@ def test_categorical_renyi_gain_two_looks_as_one_product_likelihood():
     p = rng.dirichlet(np.ones(3), size=10)
     L2 = np.array([[LIK3[x, y1] * LIK3[x, y2] for y1, y2 in itertools.product(range(3), repeat=2)] for x in range(3)])
     assert np.allclose(categorical_renyi_gain(p, L2), [_brute_renyi(r, L2, 0.5) for r in p], rtol=1e-12)
+
+
+def test_orbit_horizon_is_keplers_period_against_integration():
+    """One period of a closed orbit (Kepler's third law from vis-viva), checked by
+    integrating the two-body equations for that long and finding the start again; open
+    orbits and long periods get the cap."""
+    from scipy.integrate import solve_ivp
+
+    from orbits.constants import MU_EARTH, SIDEREAL_DAY
+    from ssa.track.values import orbit_horizon
+
+    r0, a = 7000.0, 8000.0  # perigee 7,000 km, a = 8,000 km: e = 0.125
+    vp = math.sqrt(MU_EARTH * (2.0 / r0 - 1.0 / a))
+    x = np.array([[r0, 0.0, 0.0, vp], [42164.17, 0.0, 0.0, math.sqrt(MU_EARTH / 42164.17)],
+                  [r0, 0.0, 0.0, 1.01 * math.sqrt(2.0 * MU_EARTH / r0)]])
+    T = orbit_horizon(x)
+    assert T[0] == pytest.approx(2.0 * math.pi * math.sqrt(a**3 / MU_EARTH), rel=1e-12)
+    assert T[1] == pytest.approx(SIDEREAL_DAY, rel=1e-6)  # GEO: the period is the cap itself
+    assert T[2] == SIDEREAL_DAY  # escaping: capped
+
+    def f(_, y):
+        r3 = np.hypot(y[0], y[1]) ** 3
+        return [y[2], y[3], -MU_EARTH * y[0] / r3, -MU_EARTH * y[1] / r3]
+
+    end = solve_ivp(f, (0.0, T[0]), x[0], method="DOP853", rtol=1e-12, atol=1e-9).y[:, -1]
+    assert np.allclose(end[:2], x[0, :2], atol=1e-4) and np.allclose(end[2:], x[0, 2:], atol=1e-8)
+    assert orbit_horizon(x, cap=3600.0).tolist() == [3600.0] * 3
