@@ -29,7 +29,8 @@ def describe(scenario) -> str:
     tr = scenario.tracking_config
     if tr.enabled or tr.looks_per_step is not None:
         budget = "unlimited looks" if tr.looks_per_step is None else f"{tr.looks_per_step} looks per step ({tr.allocation})"
-        lines.append(f"tracking: {'on' if tr.enabled else 'off'}, {budget}")
+        horizon = ", looks worth it one orbit ahead" if tr.enabled and tr.look_horizon == "orbit" else ""
+        lines.append(f"tracking: {'on' if tr.enabled else 'off'}, {budget}{horizon}")
     if scenario.overrides:
         lines.append("overrides: " + ", ".join(f"{k}={v!r}" for k, v in scenario.overrides.items()))
     return "\n".join(lines)

@@ -67,6 +67,10 @@ class Tracking(ScenarioModel):
     - ``lost_probability``: a track whose P(position error > epsilon) exceeds it is lost.
     - ``velocity_sigma_frac``: initial velocity sigma as a fraction of the circular speed.
     - ``kappa``: weight of the observation cost in a track look's risk (6.15), (6.20).
+    - ``look_horizon``: when a track look is worth taking: ``"step"`` (the default, the
+      seed's rule 6.3.3: one more measurement lowers the estimation risk now) or
+      ``"orbit"`` (now, or one orbital period of the track's estimate ahead; a look that
+      pays only ahead takes a look the budget leaves over).
     """
 
     enabled: bool = False
@@ -80,6 +84,7 @@ class Tracking(ScenarioModel):
     lost_probability: float = Field(0.5, gt=0.0, lt=1.0)
     velocity_sigma_frac: float = Field(0.5, gt=0.0, le=2.0)
     kappa: float = Field(1.0, ge=0.0)
+    look_horizon: Literal["step", "orbit"] = "step"
 
     @property
     def budget(self) -> int:

@@ -238,16 +238,19 @@ class Tracker:
         """Scores (C,) and which candidates to keep (C,) bool, for looks at tracks ``ti`` (C,)
         with P_post (C, 4, 4) after the look and observation costs c_obs (C,).
 
-        r0 - r1 now (seed 6.3.3), and one orbit ahead (:func:`orbit_horizon`): propagated
-        without and with the look, P and P_post give the risks of an estimate that must
-        still know its cell when the object comes round again (between two passes over a
-        ground sensor a LEO track otherwise outgrows its cell). A look that pays now is
-        scored by what it saves now; one that pays only ahead scores minus its observation
-        cost, below every look that pays now: it takes a look the budget has left over.
+        The score is r0 - r1 now (seed 6.3.3), kept where positive. With ``look_horizon =
+        "orbit"``, also one orbit ahead (:func:`orbit_horizon`): propagated without and with
+        the look, P and P_post give the risks of an estimate that must still know its cell
+        when the object comes round again (between two passes over a ground sensor a LEO
+        track otherwise outgrows its cell). A look that pays only ahead scores minus its
+        observation cost, below every look that pays now: it takes a look the budget has
+        left over.
         """
         eps = self._eps(self.tracks.cell[ti])
         P_now, x = self.tracks.P[ti], self.tracks.x[ti]
         v = self._look_values(P_now, P_post, eps, c_obs)
+        if self.p.look_horizon != "orbit":
+            return v, v > 0.0
         with np.errstate(over="ignore", invalid="ignore"):  # a wide track's sigma points may escape:
             _, Q0 = ukf_predict(x, P_now, orbit_horizon(x), self.ukf)  # its horizon is dropped below
             _, Q1 = ukf_predict(x, P_post, orbit_horizon(x), self.ukf)

@@ -284,7 +284,7 @@ def test_track_look_pays_now_or_one_orbit_ahead():
     """A track look is a candidate when it lowers the estimation risk now (scored by that
     reduction) or one orbital period ahead (scored minus its observation cost, below every
     look that pays now); a track known well enough for the whole orbit is no candidate."""
-    world, _ = _world(**{"tracking.enabled": True})
+    world, _ = _world(**{"tracking.enabled": True, "tracking.look_horizon": "orbit"})
     sim = Simulation(world)
     sim.step()
     cell = int(np.flatnonzero(world.grid.r_inner < 8000.0)[0])
@@ -302,8 +302,13 @@ def test_track_look_pays_now_or_one_orbit_ahead():
     assert keep.tolist() == [False, True, True]
     assert v[1] == pytest.approx(-world.tracking.kappa * 0.01)  # pays only ahead: minus its cost
     assert v[2] > 0.0  # pays now: r0 - r1 at this step
-    # the same look, scored by the one-step rule alone, is worth nothing for the second track
-    assert np.isneginf(sim.tracker._look_values(tr.P[1:2], post[1:2], sim.tracker._eps(tr.cell[1:2]), c_obs[1:2]))[0]
+    # the seed's one-step rule (the default look_horizon = "step") keeps only the third
+    world, _ = _world(**{"tracking.enabled": True})
+    step = Simulation(world)
+    step.step()
+    step.tracker.tracks = tr
+    v_step, keep_step = step.tracker._track_scores(np.arange(3), post, c_obs)
+    assert keep_step.tolist() == [False, False, True] and v_step[2] == pytest.approx(v[2])
 
 
 def test_docs_tracking_topics_example_runs(tracked, tmp_path, monkeypatch):

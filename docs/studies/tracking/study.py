@@ -21,9 +21,10 @@ configuration, so differences are paired) and writes, beside this file:
 
 Configurations (models x budgets): ``identity`` (the seed), ``keplerian`` (the
 keplerian-advection transition), ``tracking`` (identity transition, ``[tracking]``
-enabled), each with looks per step unlimited, 8 and 2 (risk allocation); and ``tracking``
-at 8 and 2 looks with round-robin allocation. Nothing is tuned: every ``[tracking]``
-parameter keeps its default.
+enabled), ``tracking-orbit`` (the same with ``look_horizon = "orbit"``), each with looks
+per step unlimited, 8 and 2 (risk allocation); and both tracking models at 8 and 2 looks
+with round-robin allocation. Nothing is tuned: every other ``[tracking]`` parameter keeps
+its default.
 
 :func:`measure_run` is also what ``tests/sim/test_tracking_acceptance.py`` runs.
 """
@@ -50,11 +51,13 @@ SCENARIOS = {
 #: the built-in scenario each study scenario starts from
 BASE = {"sbss-paper-10s": "sbss-paper"}
 #: configurations run on a scenario when not all of them (the 10 s runs are 6 times longer)
-SCENARIO_CONFIGS = {"sbss-paper-10s": ("identity/unlimited", "keplerian/unlimited", "tracking/unlimited")}
+SCENARIO_CONFIGS = {"sbss-paper-10s": ("identity/unlimited", "keplerian/unlimited", "tracking/unlimited",
+                                      "tracking-orbit/unlimited")}
 MODELS = {
     "identity": {},
     "keplerian": {"belief.transition": "keplerian-advection"},
     "tracking": {"tracking.enabled": True},
+    "tracking-orbit": {"tracking.enabled": True, "tracking.look_horizon": "orbit"},
 }
 BUDGETS = {"unlimited": None, "8": 8, "2": 2}
 
@@ -68,9 +71,10 @@ def configurations() -> dict[str, dict]:
             if n is not None:
                 c["tracking.looks_per_step"] = n
             out[f"{m}/{b}"] = c
-    for b in ("8", "2"):
-        out[f"tracking/{b}/round-robin"] = {"tracking.enabled": True, "tracking.looks_per_step": BUDGETS[b],
-                                            "tracking.allocation": "round-robin"}
+    for m in ("tracking", "tracking-orbit"):
+        for b in ("8", "2"):
+            out[f"{m}/{b}/round-robin"] = {**MODELS[m], "tracking.looks_per_step": BUDGETS[b],
+                                           "tracking.allocation": "round-robin"}
     return out
 
 
@@ -401,7 +405,7 @@ def tables(runs) -> str:
             base = f"identity/{b}"
             if base not in present:
                 continue
-            for m_ in ("keplerian", "tracking"):
+            for m_ in ("keplerian", "tracking", "tracking-orbit"):
                 c = f"{m_}/{b}"
                 if c not in present:
                     continue
@@ -412,13 +416,14 @@ def tables(runs) -> str:
                 cells = " | ".join(f"{_fmt(v[0], 2)} [{_fmt(v[1], 2)}, {_fmt(v[2], 2)}]" for v in d.values())
                 out.append(f"| {m_} | {b} | {cells} | {_fmt(r, 2)} [{_fmt(lo, 2)}, {_fmt(hi, 2)}] | "
                            f"{_fmt(rc[0], 2)} [{_fmt(rc[1], 2)}, {_fmt(rc[2], 2)}] |")
-        rr = [(b, f"tracking/{b}", f"tracking/{b}/round-robin") for b in ("8", "2")]
+        rr = [(f"{m_} {b}", f"{m_}/{b}", f"{m_}/{b}/round-robin") for m_ in ("tracking", "tracking-orbit")
+              for b in ("8", "2")]
         rr = [x for x in rr if x[1] in present and x[2] in present]
         if rr:
             out += ["", (f"Risk against round-robin allocation, tracking on ({sc}): errors at the end, paired "
                          "(risk - round-robin) with t 95 %, one-sided paired t p-value of 'risk < round-robin', and "
                          "the one-sided sign test (runs risk fewer / more / tied, p)."), "",
-                    "| budget | risk errors | round-robin errors | risk - round-robin | paired t p | sign test |",
+                    "| model, budget | risk errors | round-robin errors | risk - round-robin | paired t p | sign test |",
                     "|---|---|---|---|---|---|"]
             for b, risk, robin in rr:
                 a, bb = _col(runs, sc, risk, "errors"), _col(runs, sc, robin, "errors")
