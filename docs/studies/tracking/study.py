@@ -461,7 +461,7 @@ def figure(series, path: Path) -> None:
 
     scen = [s for s in SCENARIOS if (series["scenario"] == s).any()]
     fig, axes = plt.subplots(len(scen), 2, figsize=(11, 3.6 * len(scen)), squeeze=False, sharey="row")
-    colours = {"identity": "#0072B2", "keplerian": "#009E73", "tracking": "#D55E00"}
+    colours = {"identity": "#0072B2", "keplerian": "#009E73", "tracking": "#D55E00", "tracking-orbit": "#CC79A7"}
     for i, sc in enumerate(scen):
         for j, b in enumerate(("unlimited", "2")):
             ax = axes[i, j]
