@@ -402,7 +402,7 @@ def simulate(world: World, *, record=None, progress: bool = False,
         bar = tqdm(total=T, unit="step", delay=1.0, leave=False, dynamic_ncols=True)
     totals = None
     if sim.tracker is not None:
-        from ssa.sim.tracking import TrackingTotals
+        from ssa.sim.tracking_totals import TrackingTotals
 
         totals = TrackingTotals(T, S, world.object_ids)
     t0 = time.perf_counter()

@@ -228,7 +228,7 @@ def test_track_leaving_the_domain_takes_its_belief_along_and_puts_it_back_on_ret
     world, _ = _world(**{"tracking.enabled": True})
     sim = Simulation(world)
     sim.step()
-    g, N = world.grid, world.grid.n_cells
+    g = world.grid
     cell = int(np.flatnonzero(g.r_outer == g.r_outer.max())[0])  # a cell of the outer ring
     tr = _fake_track(sim, 0, cell)
     r = tr.x[0, :2]

@@ -142,7 +142,7 @@ def _simulate_capped(world):
     store = {n: np.zeros((T, S)) for n in METRIC_NAMES}
     totals = None
     if sim.tracker is not None:
-        from ssa.sim.tracking import TrackingTotals
+        from ssa.sim.tracking_totals import TrackingTotals
 
         totals = TrackingTotals(T, S, world.object_ids)
     from ssa.core.outcomes import is_geo
