@@ -180,4 +180,5 @@ def test_a_recording_without_sensors(tmp_path):
 
 
 (test_mutated_recordings_through_every_reader,
- test_mutated_recordings_through_every_reader_many) = mutation_tests(reader_commands, fast=20)  # 3,000 under -m slow
+ test_mutated_recordings_through_every_reader_many) = mutation_tests(reader_commands, fast=20, many=2400)
+# 2,400 under -m slow: 3,000 took the CI run past 30 minutes

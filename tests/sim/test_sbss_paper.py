@@ -53,6 +53,7 @@ def many_seeds():
 
 
 @pytest.mark.slow
+@pytest.mark.xdist_group("sbss_paper_seeds")  # one worker computes many_seeds once
 def test_geo_objects_end_correct_by_every_observer_in_nearly_every_seed(many_seeds):
     ok = int(np.nansum(many_seeds["geo_all_final_correct"]))
     # measured 98/100 (Wilson 95 %: 0.93-0.99); 17/20 or fewer has probability < 1 % at a rate of 0.95
@@ -60,18 +61,21 @@ def test_geo_objects_end_correct_by_every_observer_in_nearly_every_seed(many_see
 
 
 @pytest.mark.slow
+@pytest.mark.xdist_group("sbss_paper_seeds")  # one worker computes many_seeds once
 def test_the_G_object_is_decided_correctly_within_the_first_hour_in_every_seed(many_seeds):
     t = np.asarray(many_seeds["o1_first_correct_s"], dtype=float)
     assert np.all(t <= HOUR), t
 
 
 @pytest.mark.slow
+@pytest.mark.xdist_group("sbss_paper_seeds")  # one worker computes many_seeds once
 def test_off_geo_objects_show_the_degradation_of_the_identity_model(many_seeds):
     ok = np.nansum(many_seeds["o3_final_correct"]) + np.nansum(many_seeds["o4_final_correct"])
     assert ok <= 0.25 * 2 * len(many_seeds), ok  # they mostly end wrong or undecided at their final cell
 
 
 @pytest.mark.slow
+@pytest.mark.xdist_group("sbss_paper_seeds")  # one worker computes many_seeds once
 def test_the_timeline_is_geometry_not_noise():
     """O2 is first seen 3-5 h in whatever the random seed (the views do not depend on the looks)."""
     base = load_scenario("sbss-paper").with_overrides(duration_s=6 * HOUR)
