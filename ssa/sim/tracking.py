@@ -251,9 +251,10 @@ class Tracker:
         v = self._look_values(P_now, P_post, eps, c_obs)
         if self.p.look_horizon != "orbit":
             return v, v > 0.0
+        horizon = orbit_horizon(x)
         with np.errstate(over="ignore", invalid="ignore"):  # a wide track's sigma points may escape:
-            _, Q0 = ukf_predict(x, P_now, orbit_horizon(x), self.ukf)  # its horizon is dropped below
-            _, Q1 = ukf_predict(x, P_post, orbit_horizon(x), self.ukf)
+            _, Q0 = ukf_predict(x, P_now, horizon, self.ukf)  # its horizon is dropped below
+            _, Q1 = ukf_predict(x, P_post, horizon, self.ukf)
         ok = np.flatnonzero(np.isfinite(Q0).all(axis=(1, 2)) & np.isfinite(Q1).all(axis=(1, 2)))
         ahead = np.zeros(len(ti), dtype=bool)
         if len(ok):
