@@ -119,6 +119,11 @@ class Tracker:
         """Position tolerance [km] (T,) of tracks predicted in ``cells`` (-1: outside the domain)."""
         return np.where(cells >= 0, self.cell_eps[np.maximum(cells, 0)], self.outside_eps)
 
+    def _knows_cell(self, P: np.ndarray, cells: np.ndarray) -> np.ndarray:
+        """(T,) bool: the position of tracks with covariances ``P`` (T, 4, 4) predicted in
+        ``cells`` is known to within its tolerance: P(error > epsilon) <= ``lost_probability``."""
+        return ~_miss_above(_scaled(P, self._eps(cells)), 1.0, self.p.lost_probability)
+
     # -- stage 3c ---------------------------------------------------------------------
 
     def predict(self, kin, logp: np.ndarray, k: int) -> np.ndarray:
@@ -153,7 +158,7 @@ class Tracker:
             # cell's smaller side: beyond it the track no longer knows its cell). A confirmed
             # track that no longer knows it is lost; a tentative one, wide by construction, is
             # lost by its misses only
-            known = ~_miss_above(_scaled(P, self._eps(cell)), 1.0, self.p.lost_probability)
+            known = self._knows_cell(P, cell)
             newly_lost = (t.status == CONFIRMED) & ~known
             moved = ~newly_lost & (cell != t.cell) & (t.cell >= 0) & t.holds
             carried = moved & (cell >= 0)
@@ -407,7 +412,7 @@ class Tracker:
         known = np.zeros(T, dtype=bool)
         if ready.any():  # confirmed only once its position is known to within its tolerance
             r = np.flatnonzero(ready)
-            known[r] = ~_miss_above(_scaled(tr.P[r], self._eps(tr.cell[r])), 1.0, p.lost_probability)
+            known[r] = self._knows_cell(tr.P[r], tr.cell[r])
         tr.status = confirm(tr.status, tr.hits, p.confirm_hits, known)
         # new tentative tracks, at each receiver, from the measurements no track took in cells the
         # receiver has decided hold an object: its own, and its neighbours' in cells where it

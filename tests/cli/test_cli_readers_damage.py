@@ -180,5 +180,8 @@ def test_a_recording_without_sensors(tmp_path):
 
 
 (test_mutated_recordings_through_every_reader,
- test_mutated_recordings_through_every_reader_many) = mutation_tests(reader_commands, fast=20, many=2400)
-# 2,400 under -m slow: 3,000 took the CI run past 30 minutes
+ test_mutated_recordings_through_every_reader_many) = mutation_tests(reader_commands, fast=20, many=1200)
+# 1,200 under -m slow (each run draws new mutants: no derandomize, so the runs add up). The
+# readers fuzz was 63 % of the slow suite's work, nearly all of it `report` drawing the
+# figures of the mutants every reader accepts; at 2,400 the CI run took 29 min 07 s of its
+# 30 and at 3,000 it went over
