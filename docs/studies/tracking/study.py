@@ -52,12 +52,14 @@ SCENARIOS = {
 BASE = {"sbss-paper-10s": "sbss-paper"}
 #: configurations run on a scenario when not all of them (the 10 s runs are 6 times longer)
 SCENARIO_CONFIGS = {"sbss-paper-10s": ("identity/unlimited", "keplerian/unlimited", "tracking/unlimited",
-                                      "tracking-orbit/unlimited")}
+                                      "tracking-orbit/unlimited", "tracking-keplerian/unlimited")}
 MODELS = {
     "identity": {},
     "keplerian": {"belief.transition": "keplerian-advection"},
     "tracking": {"tracking.enabled": True},
     "tracking-orbit": {"tracking.enabled": True, "tracking.look_horizon": "orbit"},
+    # tracks on a map that predicts with the Keplerian-advection transition (not the seed's identity)
+    "tracking-keplerian": {"tracking.enabled": True, "belief.transition": "keplerian-advection"},
 }
 BUDGETS = {"unlimited": None, "8": 8, "2": 2}
 
@@ -71,7 +73,7 @@ def configurations() -> dict[str, dict]:
             if n is not None:
                 c["tracking.looks_per_step"] = n
             out[f"{m}/{b}"] = c
-    for m in ("tracking", "tracking-orbit"):
+    for m in ("tracking", "tracking-orbit", "tracking-keplerian"):
         for b in ("8", "2"):
             out[f"{m}/{b}/round-robin"] = {**MODELS[m], "tracking.looks_per_step": BUDGETS[b],
                                            "tracking.allocation": "round-robin"}
@@ -405,7 +407,7 @@ def tables(runs) -> str:
             base = f"identity/{b}"
             if base not in present:
                 continue
-            for m_ in ("keplerian", "tracking", "tracking-orbit"):
+            for m_ in [m for m in MODELS if m != "identity"]:
                 c = f"{m_}/{b}"
                 if c not in present:
                     continue
@@ -416,7 +418,7 @@ def tables(runs) -> str:
                 cells = " | ".join(f"{_fmt(v[0], 2)} [{_fmt(v[1], 2)}, {_fmt(v[2], 2)}]" for v in d.values())
                 out.append(f"| {m_} | {b} | {cells} | {_fmt(r, 2)} [{_fmt(lo, 2)}, {_fmt(hi, 2)}] | "
                            f"{_fmt(rc[0], 2)} [{_fmt(rc[1], 2)}, {_fmt(rc[2], 2)}] |")
-        rr = [(f"{m_} {b}", f"{m_}/{b}", f"{m_}/{b}/round-robin") for m_ in ("tracking", "tracking-orbit")
+        rr = [(f"{m_} {b}", f"{m_}/{b}", f"{m_}/{b}/round-robin") for m_ in MODELS if m_.startswith("tracking")
               for b in ("8", "2")]
         rr = [x for x in rr if x[1] in present and x[2] in present]
         if rr:
@@ -461,7 +463,8 @@ def figure(series, path: Path) -> None:
 
     scen = [s for s in SCENARIOS if (series["scenario"] == s).any()]
     fig, axes = plt.subplots(len(scen), 2, figsize=(11, 3.6 * len(scen)), squeeze=False, sharey="row")
-    colours = {"identity": "#0072B2", "keplerian": "#009E73", "tracking": "#D55E00", "tracking-orbit": "#CC79A7"}
+    colours = {"identity": "#0072B2", "keplerian": "#009E73", "tracking": "#D55E00", "tracking-orbit": "#CC79A7",
+               "tracking-keplerian": "#000000"}
     for i, sc in enumerate(scen):
         for j, b in enumerate(("unlimited", "2")):
             ax = axes[i, j]
@@ -491,9 +494,13 @@ def figure(series, path: Path) -> None:
             ax.grid(alpha=0.3)
             if j == 0:
                 ax.set_ylabel("errors, sum over sensors")
-            ax.legend(fontsize=8)
+    labels = {}  # one legend for the figure, below the panels: the lines would hide under one per panel
+    for ax in axes.flat:
+        for line in ax.lines:
+            labels.setdefault(line.get_label(), line)
     fig.suptitle("Missed + false + misclassified cells: mean over seeds, 95 % t band")
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0.05, 1, 1))
+    fig.legend(list(labels.values()), list(labels.keys()), loc="lower center", ncol=4, fontsize=9, frameon=False)
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
