@@ -28,7 +28,11 @@ which the configurations they compare all finished (paired).
 
 A criterion that the tracker does not meet is marked ``xfail(strict=True)`` with the
 measured figure: the test states the target, not what the code happens to do.
-All runs are shared through one module-scoped fixture (80 runs, 4.6 minutes on one core).
+(a)-(c) are asked of tracking on the seed's identity map and of tracking on a map that
+predicts with the Keplerian-advection transition (``TRACKED``; the second was added after
+the study had measured it, on the same seeds, with the same criteria unchanged).
+
+All runs are shared through one module-scoped fixture (100 runs, about 5 minutes on one core).
 """
 
 from __future__ import annotations
@@ -48,7 +52,18 @@ pytestmark = [pytest.mark.slow, pytest.mark.xdist_group("tracking_acceptance")]
 MASTER_SEED = 12
 RUNS = 20
 SCENARIO = "leo-meo-mix"
-CONFIGS = ("identity/unlimited", "tracking/unlimited", "tracking/2", "tracking/2/round-robin")
+CONFIGS = ("identity/unlimited", "tracking/unlimited", "tracking/2", "tracking/2/round-robin",
+           "tracking-keplerian/unlimited")
+#: the tracking configurations (a)-(c) hold for: tracks on the seed's identity map, and on a
+#: map that predicts with the Keplerian-advection transition (``belief.transition``)
+TRACKED = ("tracking/unlimited", "tracking-keplerian/unlimited")
+#: (b) for each object fails on the identity map (strict xfail below, with the figure)
+EACH_XFAIL = pytest.mark.xfail(strict=True, reason=(
+    "measured (docs/studies/tracking, code 87d7450, these 20 seeds): 81.5 % [76.4, 86.5] of the tracked off-GEO "
+    "objects of a run keep custody >= 80 % of the time after their first track (LEO 74.5 %, MEO 94.7 %), and no run "
+    "has all of them there; the mean over objects is 0.905 (test_b), but the issue asks it of each object: on the "
+    "identity map a lost LEO track's object sits in cells decided empty, which no search look revisits "
+    "(docs/studies/tracking/README.md)"))
 _STUDY = Path(__file__).resolve().parents[2] / "docs" / "studies" / "tracking" / "study.py"
 
 
@@ -85,43 +100,40 @@ def test_every_tracking_run_finishes_with_a_bounded_track_table(runs):
                              f"{int(runs[c]['max_tracks'].max())}"
 
 
-def test_a_tracking_cuts_off_geo_false_detections_left_behind_fivefold(study, runs):
-    ident, track = study.finite_pairs(runs["identity/unlimited"]["left_behind"],
-                                      runs["tracking/unlimited"]["left_behind"])
+@pytest.mark.parametrize("config", TRACKED)
+def test_a_tracking_cuts_off_geo_false_detections_left_behind_fivefold(study, runs, config):
+    ident, track = study.finite_pairs(runs["identity/unlimited"]["left_behind"], runs[config]["left_behind"])
     assert len(track) >= RUNS // 2
     ident, track = ident.mean(), track.mean()
     assert ident > 0  # the identity model does leave them behind: the criterion is not empty
-    crossed = [np.nanmean(runs[c]["false_crossed"]) for c in ("identity/unlimited", "tracking/unlimited")]
+    crossed = [np.nanmean(runs[c]["false_crossed"]) for c in ("identity/unlimited", config)]
     ratio, lo, hi = study.ratio_of_means(*study.finite_pairs(runs["identity/unlimited"]["left_behind"],
-                                                             runs["tracking/unlimited"]["left_behind"]))
+                                                             runs[config]["left_behind"]))
     # the paired bootstrap's 95 % interval of the ratio lies above 5, not just its estimate
     assert lo >= 5.0, (f"identity {ident:.2f}, tracking {track:.2f}: ratio {ratio:.2f} [{lo:.2f}, {hi:.2f}] "
                        f"(false detections in crossed cells {crossed[0]:.2f} / {crossed[1]:.2f})")
 
 
-def test_b_tracking_keeps_custody_of_off_geo_objects_80_percent_of_the_time(runs):
-    r = runs["tracking/unlimited"]
+@pytest.mark.parametrize("config", TRACKED)
+def test_b_tracking_keeps_custody_of_off_geo_objects_80_percent_of_the_time(runs, config):
+    r = runs[config]
     done = r["diverged"] == 0
     assert done.sum() >= RUNS // 2 and np.all(r["offgeo_tracked"][done] > 0)
     custody = r["custody_mean"][done].mean()
     assert custody >= 0.8, f"custody {custody:.3f}"
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "measured (docs/studies/tracking, code 87d7450, these 20 seeds): 81.5 % [76.4, 86.5] of the tracked off-GEO "
-    "objects of a run keep custody >= 80 % of the time after their first track (LEO 74.5 %, MEO 94.7 %), and no run "
-    "has all of them there; the mean over objects is 0.905 (test_b), but the issue asks it of each object: LEO "
-    "tracks outgrow their cells between radar passes and are lost (docs/studies/tracking/README.md)"))
-def test_b_each_off_geo_object_is_in_custody_80_percent_of_the_time(runs):
-    r = runs["tracking/unlimited"]
+@pytest.mark.parametrize("config", [pytest.param(TRACKED[0], marks=EACH_XFAIL), TRACKED[1]])
+def test_b_each_off_geo_object_is_in_custody_80_percent_of_the_time(runs, config):
+    r = runs[config]
     done = r["diverged"] == 0
     share = r["custody_ge80"][done].mean()  # per run: the fraction of tracked off-GEO objects at >= 0.8
     assert share == 1.0, f"{100 * share:.0f} % of the tracked off-GEO objects at >= 80 % custody"
 
 
-def test_c_tracking_does_not_raise_geo_errors(study, runs):
-    ident, track = study.finite_pairs(runs["identity/unlimited"]["geo_errors"],
-                                      runs["tracking/unlimited"]["geo_errors"])
+@pytest.mark.parametrize("config", TRACKED)
+def test_c_tracking_does_not_raise_geo_errors(study, runs, config):
+    ident, track = study.finite_pairs(runs["identity/unlimited"]["geo_errors"], runs[config]["geo_errors"])
     assert len(track) >= RUNS // 2
     diff = track.mean() - ident.mean()
     assert diff <= 0.5, f"tracking {track.mean():.2f}, identity {ident.mean():.2f}"
