@@ -43,6 +43,7 @@ class Result:
 
     @property
     def ratio(self) -> float | None:
-        if self.baseline is None or self.value == 0:
+        """> 1: better than the baseline (a time or a size below it, a rate ("/s") above it)."""
+        if self.baseline is None or self.value == 0 or self.baseline == 0:
             return None
-        return self.baseline / self.value
+        return self.value / self.baseline if self.unit.endswith("/s") else self.baseline / self.value

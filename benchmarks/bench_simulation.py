@@ -113,12 +113,14 @@ def _scale(steps: int) -> float:
     return steps / (time.perf_counter() - t0)
 
 
-def _scale_tracking(warm: int, steps: int) -> tuple[float, int]:
+def _scale_tracking(warm: int, steps: int, keplerian: bool = False) -> tuple[float, int]:
     """Steps per second of the scale world with search and track on (unlimited looks;
     ground radars, angles-only space sensors), after ``warm`` steps in which the tracks
-    are started; returns (steps/s, tracks held)."""
+    are started; with ``keplerian``, on maps predicted by the Keplerian-advection
+    transition; returns (steps/s, tracks held)."""
     import dataclasses
 
+    from ssa.core.transition import make_transition
     from ssa.sim.loop import Simulation
     from ssa.track.config import TrackingParams
 
@@ -127,7 +129,8 @@ def _scale_tracking(warm: int, steps: int) -> tuple[float, int]:
     ground = np.array([k == "ground" for k in w.sensors.kinds])
     tp = TrackingParams(enabled=True, budget=np.full(S, -1), sigma_range=np.where(ground, 0.05, np.inf),
                         sigma_bearing=np.where(ground, 5e-4, 2e-5))
-    sim = Simulation(dataclasses.replace(w, tracking=tp, n_steps=warm + steps))
+    model = make_transition("keplerian-advection", w.grid, w.step_s, prior=w.prior) if keplerian else None
+    sim = Simulation(dataclasses.replace(w, tracking=tp, n_steps=warm + steps, transition_model=model))
     for _ in range(warm):
         sim.step()
     t0 = time.perf_counter()
@@ -169,4 +172,8 @@ def run(quick: bool) -> list[Result]:
     tps, n_tracks = _scale_tracking(4 if quick else 10, 3 if quick else 8)
     out.append(Result("scale, search and track on, unrecorded", tps, "steps/s", goal=">= 1 step/s", met=tps >= 1.0,
                       note=f"{n_tracks} tracks held (started in the first steps); tracking off: {sps:.2f} steps/s"))
+    kps, k_tracks = _scale_tracking(4 if quick else 10, 3 if quick else 8, keplerian=True)
+    out.append(Result("scale, search and track on the Keplerian-advection map, unrecorded", kps, "steps/s",
+                      baseline=tps, baseline_name="scale, search and track on, unrecorded",
+                      note=f"{k_tracks} tracks held: the map's search finds more objects"))
     return out
