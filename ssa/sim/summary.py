@@ -29,6 +29,7 @@ class ObjectStatus(GeoOutcome):
     final_cell: int
     final_observers: tuple[int, ...]  # sensor ids whose belief absorbed observations of its final cell
     final_correct: tuple[int, ...]  # those of them that end with the correct decision there
+    final_undecided: tuple[int, ...] = ()  # those of them that end undecided there (no decision, so not wrong)
 
 
 def object_statuses(world, result) -> list[ObjectStatus]:
@@ -43,13 +44,14 @@ def object_statuses(world, result) -> list[ObjectStatus]:
         if c >= 0:
             observers = np.flatnonzero(result.final_n_obs[:, c] > 0)
             ok = observers[result.final_decided[observers, c] & (result.final_decision[observers, c] == oc.label)]
+            open_ = observers[~result.final_decided[observers, c]]
         else:
-            observers = ok = np.empty(0, dtype=int)
+            observers = ok = open_ = np.empty(0, dtype=int)
         out.append(ObjectStatus(
             id=oc.id, label=oc.label, geo=bool(geo[i]), first_view_s=oc.first_view_s,
             first_correct_s=oc.first_correct_s, first_correct_sensor=oc.first_correct_sensor,
             final_cell=c, final_observers=tuple(int(ids[s]) for s in observers),
-            final_correct=tuple(int(ids[s]) for s in ok),
+            final_correct=tuple(int(ids[s]) for s in ok), final_undecided=tuple(int(ids[s]) for s in open_),
         ))
     return out
 
@@ -76,6 +78,7 @@ def format_summary(world, result) -> str:
         rows = []
         for s in statuses:
             verdict = (f"{len(s.final_correct)}/{len(s.final_observers)} observers correct"
+                       + (f", {len(s.final_undecided)} undecided" if s.final_undecided else "")
                        if s.final_observers else "cell never observed")
             rows.append([str(s.id), LABEL_NAMES[s.label], "GEO" if s.geo else "off-GEO",
                          _hours(s.first_view_s),
@@ -97,6 +100,11 @@ def format_summary(world, result) -> str:
                 words = f"{world.transition} transition with tracks carrying their objects' occupancy"
             lines.append(f"off-GEO objects decided correctly at their final cell by every observer: {good}/{len(off)}"
                          f" ({words})")
+        undecided = sum(1 for s in statuses if s.final_undecided
+                        and len(s.final_correct) + len(s.final_undecided) == len(s.final_observers))
+        if undecided:  # with a transition model the map keeps reopening cells: undecided is not wrong
+            lines.append(f"objects with no wrong decision at their final cell but some observer still undecided "
+                         f"there: {undecided}/{len(statuses)}")
     lines += _tracking_lines(world, result)
     if int(result.shared_cells.max(initial=0)):
         lines.append(f"cells shared by several objects: up to {int(result.shared_cells.max())} at a step "
