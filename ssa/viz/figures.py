@@ -154,9 +154,9 @@ def draw_architecture(bounds: CellBounds, *, earth_angle_rad: float,
         Line2D([], [], ls="none", marker="D", mfc=CLASS_COLOURS[2], mec="white", ms=7, label="object, class G"),
     ]
     if drawn_tracks["object"]:
-        handles.append(Line2D([], [], color="0.3", ls=":", lw=1.0, label="object tracks"))
-    if drawn_tracks["sensor"]:
-        handles.append(Line2D([], [], color="0.3", lw=1.0, label="space sensor track"))
+        handles.append(Line2D([], [], color="0.3", ls=":", lw=1.0, label="object paths"))
+    if drawn_tracks["sensor"]:  # each drawn in its sensor's colour; "track" is kept for the filter's tracks
+        handles.append(Line2D([], [], color="0.3", lw=1.0, label="space sensor paths (sensor colour)"))
     handles += [Patch(facecolor=sensor_colour(i), alpha=0.28, label=f"field of regard V{sid}")
                 for i, sid in enumerate(sensor_ids)]
     if est_owners:

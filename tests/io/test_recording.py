@@ -529,6 +529,9 @@ def test_malformed_step_writes_nothing(tmp_path, run):
 def test_docs_hold_the_schema_and_every_topic():
     doc = (HERE.parent / "docs" / "recording.md").read_text()
     assert proto_text() in doc, "docs/recording.md: the ```proto block is out of date; paste ssa.io.schemas.proto_text()"
+    from ssa.io.schemas import TRACKING_SPEC
+    assert proto_text(TRACKING_SPEC) in doc, \
+        "docs/recording.md: the tracking ```proto block is out of date; paste proto_text(TRACKING_SPEC)"
     for topic, msg in TOPICS.items():
         assert f"`{topic}`" in doc and msg in SPEC
 
