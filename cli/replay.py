@@ -68,6 +68,10 @@ def run(args) -> int:
                   "read without damage")
         if args.cell is None:
             print(format_summary(rec.summary()))
+            from ssa.replay.tracking import has_tracking, summary_lines
+
+            if has_tracking(rec):
+                print("\n" + "\n".join(summary_lines(rec)))
         else:
             series = rec.cell_series(args.cell, args.sensor)
             names = {s.id: s.name for s in rec.sensors}

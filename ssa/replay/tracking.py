@@ -15,6 +15,7 @@ these functions read them through the recording's index (the one MCAP reader,
         confirmed tracks at each step with the chi-square 95 % band of a mean of that many values
     custody_timeline(rec) -> Custody: (T, No) bool and the fraction of time in custody after the first track
     looks(rec) -> Looks: search and track looks (T, S) per step and sensor, measurements associated
+    summary_lines(rec) -> list[str]: the looks, tracks and custody lines of ``ssa-sim replay``
 
 A recording without the tracking topics raises :class:`ssa.errors.InputError` naming the
 file; a damaged tracking message a :class:`ssa.replay.RecordingError`. Results are cached
@@ -36,7 +37,7 @@ from ssa.track.consistency import average_interval
 
 __all__ = ["TRACKING_TOPIC_NAMES", "STATUS_NAMES", "TrackRows", "MeasurementRows", "TrackingData", "TrackErrors",
            "Nees", "Custody", "Looks", "has_tracking", "require_tracking", "tracking_data", "track_errors", "nees",
-           "custody_timeline", "looks", "tracks_channel_id", "message_tracks"]
+           "custody_timeline", "looks", "tracks_channel_id", "message_tracks", "summary_lines"]
 
 TRACKING_TOPIC_NAMES = tuple(TRACKING_TOPICS)
 #: track status codes of /ssa/tracks
@@ -418,3 +419,33 @@ def looks(rec) -> Looks:
     np.add.at(taken, (m.pos, col), 1)
     return Looks(t_s=data.t_s.copy(), sensor_ids=data.sensor_ids.copy(), search=data.search_looks.copy(),
                  track=data.track_looks.copy(), associated=data.associated.copy(), measurements=taken)
+
+
+@guarded("summarising the tracks")
+def summary_lines(rec) -> list[str]:
+    """The search-and-track lines of ``ssa-sim replay``'s summary, from the tracking topics:
+    looks, live tracks at the last step, objects ever tracked, custody at the end and after
+    the first track (mean over the tracked objects), and the median over steps of the
+    confirmed tracks' position RMSE against truth (the figures ``ssa-sim run`` prints)."""
+    data = tracking_data(rec)
+    if not len(data.t_s):
+        return []
+    cust = custody_timeline(rec)
+    err = track_errors(rec)
+    rows = data.tracks
+    last = rows.pos == len(data.t_s) - 1
+    live = int((last & (rows.status != LOST)).sum())
+    tracked = np.isfinite(cust.fraction)
+    conf = (rows.status == CONFIRMED) & err.has_object
+    rmse = np.full(len(data.t_s), np.nan)
+    if conf.any():
+        sq = np.bincount(rows.pos[conf], weights=err.error_km[conf] ** 2, minlength=len(data.t_s))
+        n = np.bincount(rows.pos[conf], minlength=len(data.t_s))
+        rmse[n > 0] = np.sqrt(sq[n > 0] / n[n > 0])
+    line = (f"tracks at the end: {live} over {len(data.sensor_ids)} sensors; objects ever tracked: "
+            f"{int(tracked.sum())}/{len(data.object_ids)}; in custody (within 3 sigma of a track) at the end: "
+            f"{int(data.custody[-1].sum())}; mean custody after the first track: "
+            + (f"{100 * np.mean(cust.fraction[tracked]):.0f}%" if tracked.any() else "-")
+            + (f"; confirmed-track position RMSE, median over steps: {np.nanmedian(rmse):.2f} km"
+               if np.isfinite(rmse).any() else ""))
+    return [f"looks: {int(data.search_looks.sum())} search, {int(data.track_looks.sum())} track", line]

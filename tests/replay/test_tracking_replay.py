@@ -221,3 +221,32 @@ def test_a_tracks_payload_with_uneven_arrays_is_a_recording_error(rec):
                                    state=np.zeros(4).tobytes(), covariance=np.eye(4).tobytes())
     with pytest.raises(RecordingError, match=r"step 3, sensor 1: state holds 32 bytes; expected 2 rows"):
         trk.message_tracks(rec, MESSAGES["Tracks"](step=3, sensors=[bad]).SerializeToString())
+
+
+def test_replay_summary_lines_give_the_run_summary_figures(tmp_path):
+    """The looks, tracks and custody lines ``ssa-sim replay`` prints from the tracking topics
+    equal those ``ssa-sim run`` printed from the loop's own totals (budget words aside)."""
+    from ssa.scenario import load_scenario, scenario_with
+    from ssa.sim.build import build_world
+    from ssa.sim.run import record_world
+    from ssa.sim.summary import _tracking_lines
+
+    sc = scenario_with(load_scenario("leo-meo-mix"), {"tracking.enabled": True, "simulation.duration_s": 5400.0,
+                                                      "belief.transition": "keplerian-advection"})
+    world, run = build_world(sc)
+    result = record_world(world, run, tmp_path / "t.mcap")
+    want = [line for line in _tracking_lines(world, result) if line]
+    want[0] = want[0].split("; budget")[0]
+    with open_recording(tmp_path / "t.mcap") as r:
+        got = trk.summary_lines(r)
+    assert got == want
+    assert "objects ever tracked: " in got[1] and "mean custody after the first track: " in got[1]
+
+
+def test_cli_replay_prints_the_tracking_lines_only_with_tracks(tracking_path, small_recording):
+    from tests.mutants import run_cli
+
+    code, out, err = run_cli(["replay", str(tracking_path)])
+    assert code == 0 and "tracks at the end: " in out and "looks: " in out, err
+    code, out, err = run_cli(["replay", str(small_recording)])
+    assert code == 0 and "tracks at the end: " not in out, err
