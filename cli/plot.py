@@ -42,7 +42,7 @@ def register(sub: argparse._SubParsersAction) -> None:
                    "errors, metrics, tracks, nees, looks: only this sensor)")
     p.add_argument("--state", type=int, metavar="K", help="cell: the state k of P(X = k) (default: the class "
                    "of an object starting in the cell, else 0)")
-    p.add_argument("--frame", choices=("fixed", "inertial"), default="fixed",
+    p.add_argument("--frame", choices=("fixed", "inertial"), default=None,
                    help="architecture: Earth-fixed (default) or inertial frame")
     p.add_argument("--sum", action="store_true", help="errors: sum the counts over the sensors")
     p.add_argument("--dpi", type=int, default=100, help="PNG resolution (default 100)")
@@ -87,6 +87,7 @@ def run(args) -> int:
     unused = [f for f, v, ok in [("--cell", args.cell, {"cell"}), ("--state", args.state, {"cell"}),
                                  ("--sum", args.sum or None, {"errors"}),
                                  ("--step", args.step, {"architecture", "map"}),
+                                 ("--frame", args.frame, {"architecture"}),
                                  ("--sensor", args.sensor, set(FIGURES) - {"custody"})]
               if v is not None and args.figure not in ok]
     if unused:
@@ -103,7 +104,7 @@ def run(args) -> int:
         return _animate(rec, args, out)
     kw = {}
     if args.figure == "architecture":
-        kw["frame"] = args.frame
+        kw["frame"] = args.frame or "fixed"
     if args.figure == "cell" and args.state is not None:
         kw["states"] = [args.state]
     if args.figure == "errors":

@@ -191,6 +191,17 @@ def test_plot_cli_refuses_tracking_figures_without_tracking(tiny_recording, tmp_
     assert not out.exists()
 
 
+@pytest.mark.parametrize("kind", ["nees", "map", "errors", "tracks"])
+def test_plot_cli_frame_applies_to_the_architecture_only(path, tmp_path, capsys, kind):
+    out = tmp_path / f"{kind}.png"
+    assert main(["plot", str(path), "--figure", kind, "--frame", "inertial", "-o", str(out)]) == 2
+    assert f"--frame: does not apply to --figure {kind}" in capsys.readouterr().err
+    assert not out.exists()
+    arch = tmp_path / "arch.png"
+    assert main(["plot", str(path), "--figure", "architecture", "--frame", "inertial", "-o", str(arch)]) == 0
+    assert arch.exists()
+
+
 def test_plot_cli_sensor_does_not_apply_to_custody(path, tmp_path, capsys):
     assert main(["plot", str(path), "--figure", "custody", "--sensor", "1", "-o", str(tmp_path / "c.png")]) == 2
     assert "--sensor: does not apply" in capsys.readouterr().err
