@@ -163,6 +163,12 @@ _MESSAGES = {
 def _message(err: dict) -> str:
     kind = err["type"]
     ctx = err.get("ctx") or {}
+    given = err.get("input")
+    if kind in ("bool_type", "bool_parsing") and isinstance(given, str) and given.strip().lower() in ("true", "false"):
+        low = given.strip().lower()
+        if given.strip() == low:  # a quoted "true" is text
+            return f"expected true or false, not the text \"{given}\" (write {low} without quotes)"
+        return f"expected true or false (TOML booleans are lowercase: {low})"
     if kind in _MESSAGES:
         return _MESSAGES[kind]
     if kind in ("greater_than", "greater_than_equal", "less_than", "less_than_equal"):

@@ -309,6 +309,19 @@ def validate_data(data: dict[str, Any], source: str = "<dict>", context: str = "
     return scenario
 
 
+def _as_toml(value) -> str:
+    """``value`` as one line of TOML, as a user writes it after ``--set KEY=`` (true, "text",
+    [1, 2]); anything TOML cannot hold as its repr."""
+    import tomli_w
+
+    if isinstance(value, (list, tuple)):
+        return "[" + ", ".join(_as_toml(v) for v in value) + "]"
+    try:
+        return tomli_w.dumps({"v": value}).split("=", 1)[1].strip()
+    except (TypeError, ValueError):
+        return repr(value)
+
+
 def scenario_with(scenario: Scenario, overrides: Mapping[str, Any]) -> Scenario:
     """A re-validated copy of ``scenario`` with values replaced at dotted paths.
 
@@ -320,7 +333,7 @@ def scenario_with(scenario: Scenario, overrides: Mapping[str, Any]) -> Scenario:
         return scenario
     data = scenario.model_dump(exclude_none=True)
     applied = apply_overrides(data, overrides)
-    shown = ", ".join(f"{k}={v!r}" for k, v in applied.items())
+    shown = ", ".join(f"{k}={_as_toml(v)}" for k, v in applied.items())
     out = validate_data(data, scenario.source, context=f" after override {shown}")
     out._source_text = scenario.source_text
     out._overrides = {**scenario.overrides, **applied}

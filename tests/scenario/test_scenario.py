@@ -255,6 +255,22 @@ def test_communication_half_angle_of_ground_sensor():
 # --- overrides ---------------------------------------------------------------------------
 
 
+@pytest.mark.parametrize("value, shown, hint", [
+    ("True", 'tracking.enabled="True"', "TOML booleans are lowercase: true"),
+    ("true", 'tracking.enabled="true"', 'not the text "true" (write true without quotes)'),
+    ("yes", 'tracking.enabled="yes"', "expected true or false (got 'yes')"),
+])
+def test_override_errors_show_values_as_toml_and_hint_at_booleans(value, shown, hint):
+    from ssa.scenario import scenario_with
+
+    with pytest.raises(ScenarioError) as info:
+        scenario_with(load_scenario("leo-meo-mix"), {"tracking.enabled": value, "belief.transition": "identity"})
+    text = str(info.value) + "\n" + "\n".join(str(p) for p in info.value.problems)
+    assert f"after override {shown}, belief.transition=\"identity\"" in text, text
+    assert hint in text, text
+
+
+
 def test_with_overrides():
     s = load_scenario(VALID_BASE)
     t = s.with_overrides(duration_s=3600.0, step_s=30.0, seed=9)
