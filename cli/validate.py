@@ -6,6 +6,8 @@ import argparse
 import sys
 import warnings
 
+from cli._common import add_set, parse_sets
+
 
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
@@ -15,15 +17,16 @@ def register(sub: argparse._SubParsersAction) -> None:
         "summary. Exit 0 if valid; exit 2 with one line per problem otherwise.",
     )
     p.add_argument("scenario", help="scenario TOML file or built-in name (see `ssa-sim scenarios`)")
+    add_set(p)  # the overrides `run --set` would apply, checked without running
     p.set_defaults(func=run)
 
 
 def run(args) -> int:
-    from ssa.scenario import ScenarioWarning, describe, load_scenario
+    from ssa.scenario import ScenarioWarning, describe, load_scenario, scenario_with
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", ScenarioWarning)
-        scenario = load_scenario(args.scenario)
+        scenario = scenario_with(load_scenario(args.scenario), parse_sets(args.set))
     print(describe(scenario))
     for w in caught:
         if issubclass(w.category, ScenarioWarning):

@@ -96,6 +96,20 @@ def test_validate_summary_lines(capsys):
     assert out[4].startswith(f"steps:    {s.n_steps} x 10 s")
 
 
+def test_validate_checks_set_overrides_as_run_would(capsys):
+    assert main(["validate", "sbss-paper", "--set", "simulation.step_s=60"]) == 0
+    out = capsys.readouterr().out.splitlines()
+    from ssa.scenario import scenario_with
+
+    n = scenario_with(load_scenario("sbss-paper"), {"simulation.step_s": 60.0}).n_steps
+    assert n < load_scenario("sbss-paper").n_steps and out[4].startswith(f"steps:    {n} x 60 s"), out[4]
+    assert main(["validate", "leo-meo-mix", "--set", "belief.transition=keplerian-advecton"]) == 2
+    err = capsys.readouterr().err
+    assert "belief.transition: expected one of" in err and "Traceback" not in err
+    assert main(["validate", "leo-meo-mix", "--set", "tracking.enabled"]) == 2
+    assert "--set: 'tracking.enabled': expected PATH=VALUE" in capsys.readouterr().err
+
+
 @pytest.mark.parametrize("arg,expected", [
     ("no-such-scenario", "available: "),
     ("missing/file.toml", "no such file"),
