@@ -6,7 +6,9 @@ mailed or attached to an issue as is. Sections (each an ``<section id=...>``):
 ``summary`` (scenario, seed, status, steps), ``sensors`` and ``objects`` (tables),
 ``architecture`` (step 0), ``metrics`` (J, c_obs), ``errors`` (per sensor and summed),
 ``cells`` (P and H of each object's initial cell, seed Figures 5.12-5.15) and ``maps``
-(each sensor's uncertainty map at the last step).
+(each sensor's uncertainty map at the last step); a recording with the tracking topics
+also gets ``tracking`` (:data:`TRACKING_SECTION`: looks, tracks and custody lines, and the
+custody, looks, track-error and NEES figures; docs/tracking.md).
 """
 
 from __future__ import annotations
@@ -24,10 +26,12 @@ import numpy as np
 from ssa.viz import plots
 from ssa.viz.palette import STATUS_COLOURS
 
-__all__ = ["write_report", "render_html", "SECTIONS", "figure_png"]
+__all__ = ["write_report", "render_html", "SECTIONS", "TRACKING_SECTION", "figure_png"]
 
 #: section ids, in order
 SECTIONS = ("summary", "sensors", "objects", "architecture", "metrics", "errors", "cells", "maps")
+#: the section after them in a report of a recording with tracking topics
+TRACKING_SECTION = "tracking"
 
 _CSS = """
 body{font-family:system-ui,-apple-system,Segoe UI,Helvetica,Arial,sans-serif;max-width:1100px;margin:2em auto;
@@ -208,16 +212,41 @@ def render_html(rec, *, title: str | None = None, dpi: int = 90) -> str:
             _img(plots.map_figure(rec, int(s), last), f"uncertainty map of V{s}",
                  f"V{s}'s entropy per cell after the last step ({last}), with its decisions and the true objects.", dpi)
             for s in rec.sensor_ids)
+        from ssa.replay.tracking import has_tracking
+
+        if has_tracking(rec):
+            parts[TRACKING_SECTION] = _tracking_section(rec, dpi)
     return _page(title, md, parts)
+
+
+def _tracking_section(rec, dpi: int) -> str:
+    """Search and track: the summary lines and the four tracking figures (docs/figures.md)."""
+    from ssa.replay.tracking import summary_lines
+    from ssa.viz import tracking_figures as tf
+
+    lines = "".join(f"<p>{html.escape(line)}</p>" for line in summary_lines(rec))
+    return (lines
+            + _img(tf.custody_figure(rec), "custody per object",
+                   "Custody per object: blue while some track holds it inside its 3-sigma position ellipse, orange "
+                   "tracked but outside, vermillion no track any more, white before its first track.", dpi)
+            + _img(tf.looks_figure(rec), "search and track looks",
+                   "Looks per step and sensor: search looks (cells) and track looks (measurements of its tracks).",
+                   dpi)
+            + _img(tf.tracks_figure(rec), "track errors",
+                   "Position error of a few tracks against their objects' true positions, with 3-sigma bounds.", dpi)
+            + _img(tf.nees_figure(rec), "NEES",
+                   "Mean NEES of the confirmed tracks per step against the chi-square 95 % band of such a mean "
+                   "(4 degrees of freedom); docs/tracking.md, Limits.", dpi))
 
 
 def _page(title: str, md: dict, parts: dict[str, str]) -> str:
     """The HTML page of the report's sections ``parts`` (section name -> HTML)."""
     heads = {"summary": "Summary", "sensors": "Sensors", "objects": "Objects", "architecture": "Architecture",
              "metrics": "Search and observation cost", "errors": "Wrong decisions", "cells": "Cells of the objects",
-             "maps": "Uncertainty maps (last step)"}
-    nav = "".join(f'<a href="#{s}">{heads[s]}</a>' for s in SECTIONS)
-    body = "".join(f'<section id="{s}"><h2>{heads[s]}</h2>{parts[s]}</section>' for s in SECTIONS)
+             "maps": "Uncertainty maps (last step)", TRACKING_SECTION: "Search and track"}
+    shown = SECTIONS + ((TRACKING_SECTION,) if TRACKING_SECTION in parts else ())
+    nav = "".join(f'<a href="#{s}">{heads[s]}</a>' for s in shown)
+    body = "".join(f'<section id="{s}"><h2>{heads[s]}</h2>{parts[s]}</section>' for s in shown)
     return (f'<!DOCTYPE html><html lang="en"><head><meta charset="utf-8"><title>{html.escape(title)}</title>'
             f"<style>{_CSS}</style></head><body><h1>{html.escape(title)}</h1><nav>{nav}</nav>{body}"
             f"<footer><p>Written by ssa-sim {html.escape(md.get('version', ''))}; figures in the Okabe-Ito "

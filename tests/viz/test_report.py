@@ -141,3 +141,19 @@ def test_report_of_a_killed_run_says_so(tmp_path):
     text = report.render_html(partial, dpi=20)
     assert "(file truncated)" in text and f"{partial.n_steps} of 25 planned" in text
     assert _parse(text).sections == list(report.SECTIONS)
+
+
+def test_a_recording_with_tracks_gets_the_search_and_track_section(tracking_recording, tmp_path):
+    """After the other sections: the looks / tracks / custody lines of ``ssa-sim replay`` and
+    the custody, looks, track-error and NEES figures (a recording without tracks has none:
+    test_every_section_in_order)."""
+    from ssa.replay.tracking import summary_lines
+
+    with open_recording(tracking_recording) as rec:
+        text = report.write_report(rec, tmp_path / "rep", dpi=40).read_text(encoding="utf-8")
+        lines = summary_lines(rec)
+    p = _parse(text)
+    assert p.sections == [*report.SECTIONS, report.TRACKING_SECTION]
+    assert sum(1 for section, _ in p.imgs if section == report.TRACKING_SECTION) == 4
+    tracking = text[text.index(f'<section id="{report.TRACKING_SECTION}"'):]
+    assert ">Search and track<" in tracking and all(f"<p>{line}</p>" in tracking for line in lines)
