@@ -103,8 +103,11 @@ def draw_nees(t_s, mean_nees, band, n_tracks, *, dof: int = 4, title: str | None
     x, xlabel = time_axis(t)
     fig, axes = new_axes(ax, (2, 1), (8.6, 5.8))
     top, bot = axes[0, 0], axes[1, 0]
-    top.fill_between(x, bd[:, 0], bd[:, 1], color=OKABE_ITO["sky"], alpha=0.35, lw=0, step="mid",
-                     label="95 % chi-square band of the mean", gid="band")
+    from matplotlib.colors import to_rgba
+
+    # edged: the band of a mean of many tracks is narrow on a log axis
+    top.fill_between(x, bd[:, 0], bd[:, 1], facecolor=to_rgba(OKABE_ITO["sky"], 0.35), edgecolor=OKABE_ITO["sky"],
+                     lw=0.8, step="mid", label="95 % chi-square band of the mean", gid="band")
     top.axhline(dof, color=OKABE_ITO["black"], lw=0.9, ls=":", label=f"expected value ({dof} dof)", gid="expected")
     top.plot(x, m, color=OKABE_ITO["blue"], lw=1.3, marker="o", ms=2.5, label="mean NEES, confirmed tracks",
              gid="nees")
@@ -115,7 +118,10 @@ def draw_nees(t_s, mean_nees, band, n_tracks, *, dof: int = 4, title: str | None
         hi = max(float(pos.max()), float(np.nanmax(bd[:, 1], initial=dof)))
         top.set_ylim(lo / 1.5, hi * 1.5)
     top.set_ylabel("mean NEES (log scale)")
-    top.set_title("(a) mean NEES of the confirmed tracks (4-state: x, y, vx, vy)", fontsize=10)
+    has = np.isfinite(m) & np.isfinite(bd).all(axis=1)
+    inside = f"; inside the band at {100 * np.mean((m[has] >= bd[has, 0]) & (m[has] <= bd[has, 1])):.0f} % of the steps" \
+        if has.any() else ""
+    top.set_title(f"(a) mean NEES of the confirmed tracks (4-state: x, y, vx, vy){inside}", fontsize=10)
     bot.plot(x, n, color=OKABE_ITO["orange"], lw=1.3, drawstyle="steps-post", label="confirmed tracks averaged",
              gid="n_confirmed")
     count_axis(bot, float(np.nanmax(n, initial=0.0)))
