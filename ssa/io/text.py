@@ -13,7 +13,7 @@ import math
 import re
 from typing import Sequence
 
-__all__ = ["SENSOR_COLUMNS", "SENSOR_LEGEND", "format_number", "format_table", "looks_numeric"]
+__all__ = ["SENSOR_COLUMNS", "SENSOR_LEGEND", "format_number", "format_table", "looks_numeric", "tracking_lines"]
 
 #: the per-sensor table of ``ssa-sim run`` and ``ssa-sim replay``, and the line that explains it
 SENSOR_COLUMNS = ("id", "name", "kind", "observations", "J", "decided", "missed", "false", "misclassified")
@@ -83,3 +83,22 @@ def format_table(header: Sequence[str], rows: Sequence[Sequence[str]], *, style:
         return "\n".join(line.rstrip() for line in lines)
     rule = ["-" * (w - 1) + ":" if j in right else "-" * w for j, w in enumerate(widths)]
     return "\n".join("| " + " | ".join(c) + " |" for c in [cells(header), rule, *(cells(r) for r in rows)])
+
+
+def tracking_lines(search_looks: int, track_looks: int, *, budget: str | None = None, tracks: dict | None = None
+                   ) -> list[str]:
+    """The search-and-track lines of ``ssa-sim run`` and ``ssa-sim replay``: the looks (and
+    the budget, when known), then, given ``tracks``, one line from its keys ``live`` (tracks
+    at the end), ``sensors``, ``tracked`` (objects ever tracked), ``objects``,
+    ``in_custody`` (at the end), ``custody`` (mean fraction after the first track, or None)
+    and ``rmse_km`` (median over steps of the confirmed tracks' position RMSE, or None)."""
+    out = [f"looks: {search_looks} search, {track_looks} track" + (f"; budget {budget}" if budget else "")]
+    if tracks is not None:
+        t = tracks
+        out.append(f"tracks at the end: {t['live']} over {t['sensors']} sensors; objects ever tracked: "
+                   f"{t['tracked']}/{t['objects']}; in custody (within 3 sigma of a track) at the end: "
+                   f"{t['in_custody']}; mean custody after the first track: "
+                   + (f"{100 * t['custody']:.0f}%" if t["custody"] is not None else "-")
+                   + (f"; confirmed-track position RMSE, median over steps: {t['rmse_km']:.2f} km"
+                      if t["rmse_km"] is not None else ""))
+    return out

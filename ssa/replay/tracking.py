@@ -32,6 +32,7 @@ from google.protobuf.message import DecodeError
 from ssa.core.outcomes import is_geo
 from ssa.errors import InputError
 from ssa.io.schemas import MESSAGES, TRACKING_TOPICS, full_name
+from ssa.io.text import tracking_lines
 from ssa.replay.index import RecordingError, guarded
 from ssa.track.consistency import average_interval
 
@@ -442,10 +443,8 @@ def summary_lines(rec) -> list[str]:
         sq = np.bincount(rows.pos[conf], weights=err.error_km[conf] ** 2, minlength=len(data.t_s))
         n = np.bincount(rows.pos[conf], minlength=len(data.t_s))
         rmse[n > 0] = np.sqrt(sq[n > 0] / n[n > 0])
-    line = (f"tracks at the end: {live} over {len(data.sensor_ids)} sensors; objects ever tracked: "
-            f"{int(tracked.sum())}/{len(data.object_ids)}; in custody (within 3 sigma of a track) at the end: "
-            f"{int(data.custody[-1].sum())}; mean custody after the first track: "
-            + (f"{100 * np.mean(cust.fraction[tracked]):.0f}%" if tracked.any() else "-")
-            + (f"; confirmed-track position RMSE, median over steps: {np.nanmedian(rmse):.2f} km"
-               if np.isfinite(rmse).any() else ""))
-    return [f"looks: {int(data.search_looks.sum())} search, {int(data.track_looks.sum())} track", line]
+    tracks = {"live": live, "sensors": len(data.sensor_ids), "tracked": int(tracked.sum()),
+              "objects": len(data.object_ids), "in_custody": int(data.custody[-1].sum()),
+              "custody": float(np.mean(cust.fraction[tracked])) if tracked.any() else None,
+              "rmse_km": float(np.nanmedian(rmse)) if np.isfinite(rmse).any() else None}
+    return tracking_lines(int(data.search_looks.sum()), int(data.track_looks.sum()), tracks=tracks)

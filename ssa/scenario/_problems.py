@@ -164,8 +164,8 @@ def _message(err: dict) -> str:
     kind = err["type"]
     ctx = err.get("ctx") or {}
     given = err.get("input")
-    if kind in ("bool_type", "bool_parsing") and isinstance(given, str) and given.strip().lower() in ("true", "false"):
-        low = given.strip().lower()
+    low = given.strip().lower() if isinstance(given, str) else None
+    if kind in ("bool_type", "bool_parsing") and low in ("true", "false"):
         if given.strip() == low:  # a quoted "true" is text
             return f"expected true or false, not the text \"{given}\" (write {low} without quotes)"
         return f"expected true or false (TOML booleans are lowercase: {low})"

@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ssa.core.outcomes import GeoOutcome, is_geo
-from ssa.io.text import SENSOR_COLUMNS, SENSOR_LEGEND, format_table
+from ssa.io.text import SENSOR_COLUMNS, SENSOR_LEGEND, format_table, tracking_lines
 from ssa.core.labels import LABEL_NAMES
 
 #: what the belief transition that ran means for objects that move between cells
@@ -119,20 +119,17 @@ def _tracking_lines(world, result) -> list[str]:
         return []
     budget = world.tracking.budget
     limit = "unlimited" if np.all(budget < 0) else f"{int(budget.max())} per sensor per step ({world.tracking.allocation})"
-    lines = ["", f"looks: {int(tr['search_looks'].sum())} search, {int(tr['track_looks'].sum())} track; budget {limit}"]
+    tracks = None
     if world.tracking.enabled:
         since = tr["steps_since_first_track"]
         tracked = since > 0
-        frac = tr["custody_steps"][tracked] / since[tracked] if tracked.any() else np.empty(0)
         rmse = tr["rmse_km"]
-        lines.append(
-            f"tracks at the end: {int(tr['n_tracks'][-1].sum())} over {len(world.sensors)} sensors; objects ever "
-            f"tracked: {int(tracked.sum())}/{len(world.object_ids)}; in custody (within 3 sigma of a track) at the end: "
-            f"{int(tr['in_custody'][-1])}; mean custody after the first track: "
-            + (f"{100 * frac.mean():.0f}%" if len(frac) else "-")
-            + (f"; confirmed-track position RMSE, median over steps: {np.nanmedian(rmse):.2f} km"
-               if np.isfinite(rmse).any() else ""))
-    return lines
+        tracks = {"live": int(tr["n_tracks"][-1].sum()), "sensors": len(world.sensors), "tracked": int(tracked.sum()),
+                  "objects": len(world.object_ids), "in_custody": int(tr["in_custody"][-1]),
+                  "custody": float((tr["custody_steps"][tracked] / since[tracked]).mean()) if tracked.any() else None,
+                  "rmse_km": float(np.nanmedian(rmse)) if np.isfinite(rmse).any() else None}
+    return ["", *tracking_lines(int(tr["search_looks"].sum()), int(tr["track_looks"].sum()), budget=limit,
+                                tracks=tracks)]
 
 
 def summary_dict(result) -> dict:
