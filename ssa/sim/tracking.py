@@ -103,6 +103,8 @@ class Tracker:
         self.cell_eps = 0.5 * np.minimum(self.cell_depth, width) if p.epsilon_km is None \
             else np.full(self.N, float(p.epsilon_km))
         self.outside_eps = float(self.cell_eps.max())
+        self.r_max = float(np.max(g.r_outer))  # [km] the domain's outer radius
+        self.mu = self.ukf.mu
         # range sigma of an angles-only start: the bearing crosses its cell radially (depth)
         # or along the arc (width); half the longer side keeps the object within 2 sigma
         self.cell_reach = 0.5 * np.maximum(self.cell_depth, width)
@@ -118,6 +120,22 @@ class Tracker:
     def _eps(self, cells: np.ndarray) -> np.ndarray:
         """Position tolerance [km] (T,) of tracks predicted in ``cells`` (-1: outside the domain)."""
         return np.where(cells >= 0, self.cell_eps[np.maximum(cells, 0)], self.outside_eps)
+
+    def _escaped(self, x: np.ndarray, P: np.ndarray) -> np.ndarray:
+        """(T,) bool: estimates x (T, 4), P (T, 4, 4) that no longer describe an Earth orbit the
+        domain can hold: an open orbit (vis-viva 1 / a <= 0; every object of the domain is
+        bound), a position spread sqrt(trace P_pos) beyond the domain's outer radius, or a
+        non-finite or non-positive position block. A tentative track out of every sensor's
+        view counts no misses; without this test its estimate could drift without bound
+        (seen: 1e19 km) until its covariance broke the filter."""
+        r = np.hypot(x[:, 0], x[:, 1])
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            inv_a = 2.0 / r - (x[:, 2] ** 2 + x[:, 3] ** 2) / self.mu
+            p00, p11, p01 = P[:, 0, 0], P[:, 1, 1], P[:, 0, 1]
+            ok = (np.isfinite(x).all(axis=1) & np.isfinite(P).all(axis=(1, 2)) & (inv_a > 0.0)
+                  & (p00 > 0.0) & (p11 > 0.0) & (p00 * p11 - p01 * p01 > 0.0)
+                  & (p00 + p11 <= self.r_max ** 2))
+        return ~ok
 
     def _knows_cell(self, P: np.ndarray, cells: np.ndarray) -> np.ndarray:
         """(T,) bool: the position of tracks with covariances ``P`` (T, 4, 4) predicted in
@@ -152,14 +170,20 @@ class Tracker:
         src = dst = dep = np.empty(0, np.int64)
         dep_logp = np.empty((0, logp.shape[1]))
         if len(t) and k > 0:
-            x, P = ukf_predict(t.x, t.P, self.world.step_s, self.ukf)
-            cell = self.world.grid.cell_of(inertial_to_fixed(x[:, :2], kin.theta))
-            # known: the position is known to within epsilon (by default half the predicted
-            # cell's smaller side: beyond it the track no longer knows its cell). A confirmed
-            # track that no longer knows it is lost; a tentative one, wide by construction, is
-            # lost by its misses only
-            known = self._knows_cell(P, cell)
-            newly_lost = (t.status == CONFIRMED) & ~known
+            # a track whose estimate has escaped (see _escaped) is lost where it is, unpredicted
+            esc = self._escaped(t.x, t.P)
+            go = np.flatnonzero(~esc)
+            x, P, cell = t.x.copy(), t.P.copy(), t.cell.copy()
+            known = np.zeros(len(t), dtype=bool)
+            if len(go):
+                x[go], P[go] = ukf_predict(t.x[go], t.P[go], self.world.step_s, self.ukf)
+                cell[go] = self.world.grid.cell_of(inertial_to_fixed(x[go, :2], kin.theta))
+                # known: the position is known to within epsilon (by default half the predicted
+                # cell's smaller side: beyond it the track no longer knows its cell). A confirmed
+                # track that no longer knows it is lost; a tentative one, wide by construction, is
+                # lost by its misses only (or when it escapes)
+                known[go] = self._knows_cell(P[go], cell[go])
+            newly_lost = ((t.status == CONFIRMED) & ~known) | esc
             moved = ~newly_lost & (cell != t.cell) & (t.cell >= 0) & t.holds
             carried = moved & (cell >= 0)
             taken = moved & ~carried  # leaves the domain: no cell to carry the belief into

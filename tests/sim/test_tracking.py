@@ -231,8 +231,10 @@ def test_track_leaving_the_domain_takes_its_belief_along_and_puts_it_back_on_ret
     g = world.grid
     cell = int(np.flatnonzero(g.r_outer == g.r_outer.max())[0])  # a cell of the outer ring
     tr = _fake_track(sim, 0, cell)
-    r = tr.x[0, :2]
-    tr.x[0, 2:] = 200.0 * r / np.hypot(*r)  # 200 km/s outwards: out of the domain in one step
+    u = tr.x[0, :2] / np.hypot(*tr.x[0, :2])
+    # 50 km inside the outer edge, 3 km/s outwards (a bound orbit: escape speed there is
+    # 4.3 km/s): out of the domain in one step
+    tr.x[0] = np.r_[(g.r_outer.max() - 50.0) * u, 3.0 * u]
     sim.tracker.tracks = tr
     marked = np.log(np.array([0.01, 0.98, 0.01]))
     sim.logp[cell] = marked
@@ -252,6 +254,39 @@ def test_track_leaving_the_domain_takes_its_belief_along_and_puts_it_back_on_ret
     t = sim.tracker.tracks
     assert t.holds[0] and t.cell[0] == back and changed.tolist() == [back]
     assert np.allclose(probabilities(sim.logp[back][None])[0], np.exp(marked))
+
+
+def test_a_track_whose_estimate_escapes_is_lost_and_dropped():
+    """A tentative track out of every sensor's view counts no misses; one whose estimate is no
+    longer an Earth orbit the domain can hold (an open orbit, or a position spread wider than
+    the domain) is lost at the next predict, unpredicted, and dropped at the one after, its
+    cell back at the prior; the others go on."""
+    world, _ = _world(**{"tracking.enabled": True})
+    sim = Simulation(world)
+    sim.step()
+    g = world.grid
+    cells = np.flatnonzero(g.r_inner < 8000.0)[[0, 5, 9]]
+    parts = [_fake_track(sim, 0, int(c), status=TENTATIVE) for c in cells]
+    x = np.concatenate([p.x for p in parts])
+    P = np.concatenate([p.P for p in parts])
+    x[0, 2:] *= 1.5  # 1.5 x circular speed > sqrt(2) x: an open orbit
+    P[1] = np.diag([2e9, 2e9, 1.0, 1.0])  # spread sqrt(trace) 63,000 km: beyond the domain's 44,164 km
+    tr = TrackTable.new(1, np.zeros(3, np.int64), x, P, np.full(3, -1), cells, 0.0)
+    sim.tracker.tracks = tr
+    for c in cells:
+        sim.logp[c] = np.log(np.array([0.02, 0.03, 0.95]))
+    kin = sim.propagate(sim.k * world.step_s)
+    sim.tracker.predict(kin, sim.logp, sim.k)
+    t = sim.tracker.tracks
+    assert t.status.tolist() == [LOST, LOST, TENTATIVE]
+    assert np.array_equal(t.x[:2], x[:2]) and t.cell[:2].tolist() == cells[:2].tolist()
+    sim.k += 1
+    kin = sim.propagate(sim.k * world.step_s)
+    changed = sim.tracker.predict(kin, sim.logp, sim.k)
+    assert sim.tracker.tracks.ids.tolist() == [3]
+    prior = log_belief(world.prior)
+    for c in cells[:2]:
+        assert c in changed.tolist() and np.allclose(sim.logp[c], prior[c])
 
 
 def test_confirmation_waits_for_a_known_position():
