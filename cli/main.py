@@ -72,8 +72,25 @@ def main(argv: list[str] | None = None) -> int:
         raise
 
 
+def _split_set(argv: list[str]) -> str | None:
+    """The error for ``--set PATH VALUE`` (a space where the '=' goes), or None. Checked before
+    argparse, which would take VALUE for the scenario or report it as an unrecognised argument."""
+    for i, a in enumerate(argv[:-1]):
+        item = argv[i + 1]
+        if a == "--set" and "=" not in item and not item.startswith("-"):
+            after = argv[i + 2] if i + 2 < len(argv) else None
+            hint = f"; write --set {item}={after} (one argument)" if after and not after.startswith("-") \
+                else ", e.g. tracking.enabled=true"
+            return f"--set: {item!r}: expected PATH=VALUE{hint}"
+    return None
+
+
 def _main(argv: list[str] | None) -> int:
     parser = build_parser()
+    split = _split_set(list(sys.argv[1:] if argv is None else argv))
+    if split is not None:
+        print(f"ssa-sim: error: {split}", file=sys.stderr)
+        return EXIT_INPUT
     args = parser.parse_args(argv)
     if getattr(args, "func", None) is None:
         parser.print_help(sys.stderr)

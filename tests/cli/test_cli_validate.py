@@ -110,6 +110,20 @@ def test_validate_checks_set_overrides_as_run_would(capsys):
     assert "--set: 'tracking.enabled': expected PATH=VALUE" in capsys.readouterr().err
 
 
+@pytest.mark.parametrize("argv", [
+    ["run", "leo-meo-mix", "--set", "tracking.enabled", "true"],  # argparse: "unrecognized arguments"
+    ["run", "--set", "tracking.enabled", "true"],  # argparse: 'true' taken for the scenario
+    ["validate", "leo-meo-mix", "--set", "tracking.enabled", "true"],
+])
+def test_set_with_a_space_for_the_equals_sign_says_how_to_write_it(argv, capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    assert main(argv) == 2
+    err = capsys.readouterr().err
+    assert err == ("ssa-sim: error: --set: 'tracking.enabled': expected PATH=VALUE; "
+                   "write --set tracking.enabled=true (one argument)\n")
+    assert list(tmp_path.iterdir()) == []
+
+
 @pytest.mark.parametrize("arg,expected", [
     ("no-such-scenario", "available: "),
     ("missing/file.toml", "no such file"),
