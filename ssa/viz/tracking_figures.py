@@ -32,13 +32,14 @@ CUSTODY_STATES = {0: ("no track yet", "#FFFFFF"), 1: ("no track (custody lost)",
 _AXIS_COLOURS = (OKABE_ITO["blue"], OKABE_ITO["vermillion"])
 
 
-def _legend_of_all(fig, ax) -> None:
-    """One legend (right of ``ax``) with every distinct labelled artist of the figure's panels."""
+def _legend_of_all(fig, ax, x: float = 1.01) -> None:
+    """One legend (right of ``ax``, its left edge at ``x`` in axes units) with every distinct
+    labelled artist of the figure's panels."""
     seen: dict[str, object] = {}
     for a in fig.axes:
         for h, lab in zip(*a.get_legend_handles_labels()):
             seen.setdefault(lab, h)
-    legend_outside(ax, handles=list(seen.values()), labels=list(seen))
+    legend_outside(ax, handles=list(seen.values()), labels=list(seen), bbox_to_anchor=(x, 1.0))
 
 
 def _grid(n: int) -> tuple[int, int]:
@@ -183,10 +184,19 @@ def draw_custody(t_s, codes, *, object_labels: Sequence[str], geo, title: str | 
     return fig
 
 
+#: below this share of a sensor's looks, its track looks also get their own right-hand axis
+TRACK_AXIS_SHARE = 0.1
+#: the label of those right-hand axes
+TRACK_AXIS = "track looks axis"
+
+
 def draw_looks(t_s, search, track, *, sensor_labels: Sequence[str], title: str | None = None, ax=None) -> Figure:
     """Search looks and track looks per step, stacked, one panel per sensor (shared count axis).
 
     t_s (T,) [s]; search, track (T, S) looks per step. ax: optionally the S Axes (rows x 2 past six).
+    A sensor whose track looks are under ``TRACK_AXIS_SHARE`` of its looks (a band too thin
+    to see on the shared axis, e.g. with unlimited looks) also gets them as a line on a
+    right-hand axis of their own (labelled ``TRACK_AXIS``).
     """
     t = np.asarray(t_s, dtype=float).reshape(-1)
     sa, ta = np.asarray(search, dtype=float), np.asarray(track, dtype=float)
@@ -225,8 +235,17 @@ def draw_looks(t_s, search, track, *, sensor_labels: Sequence[str], title: str |
         count_axis(a, typical if clipped else peak)
         a.grid(alpha=0.3)
         label_bottom(a, i, S, nrows, xlabel)
+        if 0.0 < share < TRACK_AXIS_SHARE:  # a thin band on top of the search looks: its own axis too
+            b = a.twinx()
+            b.set_label(TRACK_AXIS)
+            b.plot(x, ta[:, i], drawstyle="steps-post", color=OKABE_ITO["vermillion"], lw=0.9,
+                   label="track looks (right axis)", gid=f"track-line:{lab}")
+            b.set_ylabel("track looks", color=OKABE_ITO["vermillion"])
+            b.tick_params(axis="y", colors=OKABE_ITO["vermillion"])
+            count_axis(b, float(ta[:, i].max(initial=0.0)))
     hide_unused(axes, S, nrows, ncols)
-    _legend_of_all(fig, axes[0, ncols - 1])
+    twinned = any(a.get_label() == TRACK_AXIS for a in fig.axes)
+    _legend_of_all(fig, axes[0, ncols - 1], x=1.09 if twinned else 1.01)  # clear of a right-hand axis
     fig.suptitle(title or "Search looks and track looks per step", fontsize=11)
     return fig
 

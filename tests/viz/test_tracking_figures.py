@@ -38,7 +38,7 @@ def _gid(fig, gid):
 
 
 def _visible(fig):
-    return [a for a in fig.axes if a.get_visible() and a.get_label() != "<colorbar>"]
+    return [a for a in fig.axes if a.get_visible() and a.get_label() not in ("<colorbar>", tf.TRACK_AXIS)]
 
 
 @pytest.mark.parametrize("kind", KINDS)
@@ -120,6 +120,24 @@ def test_looks_panels_stack_track_on_search(rec):
         assert f"V{sid}" in title and f"{lk.track[:, i].sum()} track" in title
         total = _gid(fig, [g for g in (ln.get_gid() for ln in a.lines) if g.startswith("total:")][0])
         np.testing.assert_array_equal(total.get_ydata(), lk.search[:, i] + lk.track[:, i])
+
+
+def test_looks_thin_track_band_gets_its_own_axis():
+    """Unlimited looks: a few track looks among thousands of search looks are a band too thin
+    to see; below TRACK_AXIS_SHARE of the looks they also get a right-hand axis of their own,
+    starting at 0 and reaching their peak; a sensor with many track looks or none gets none."""
+    t = np.arange(200.0) * 60.0
+    search = np.column_stack([np.full(200, 300.0), np.full(200, 4.0), np.full(200, 50.0)])
+    track = np.zeros((200, 3))
+    track[::10, 0] = 2.0  # 0.07 % of sensor a's looks
+    track[:, 1] = 3.0  # 43 % of b's
+    fig = tf.draw_looks(t, search, track, sensor_labels=["a", "b", "c"])
+    twins = [a for a in fig.axes if a.get_label() == tf.TRACK_AXIS]
+    assert len(twins) == 1
+    line = _gid(fig, "track-line:a")
+    np.testing.assert_array_equal(line.get_ydata(), track[:, 0])
+    assert twins[0].get_ylim()[0] == 0 and twins[0].get_ylim()[1] >= 2.0 and twins[0].get_ylabel() == "track looks"
+    assert "track looks (right axis)" in legend_texts(fig)
 
 
 def test_architecture_draws_tracks_and_3_sigma_ellipses(rec):
