@@ -102,7 +102,7 @@ def draw_architecture(bounds: CellBounds, *, earth_angle_rad: float,
     sr = to_frame(sensor_r, earth_angle_rad) / KM
     orr = to_frame(object_r, earth_angle_rad) / KM
 
-    fig, ax = one_axes(ax, (8.4, 6.4))
+    fig, ax = one_axes(ax, (9.2, 6.4))
     draw_earth(ax, meridian_rad=grid_rot)  # the meridian shows the Earth's rotation in the inertial frame
     draw_grid(ax, bounds, grid_rot)
     draw_geo(ax)
@@ -129,20 +129,20 @@ def draw_architecture(bounds: CellBounds, *, earth_angle_rad: float,
                     drawn_tracks["sensor"] = True
 
     est_owners = _draw_estimates(ax, estimates, sensor_ids, earth_angle_rad if frame == "fixed" else 0.0)
+    fname = _frame_name(frame)
+    set_square_extent(ax, max(float(bounds.r_outer.max()), R_GEO), fname)
+    labels = _Labels(ax)
     for i, sid in enumerate(sensor_ids):
         marker = "*" if sensor_kinds[i] == "space" else "^"
         ax.plot(sr[i, 0], sr[i, 1], ls="none", marker=marker, ms=13 if marker == "*" else 9,
                 mfc=sensor_colour(i), mec="black", mew=0.8, gid=f"sensor:{sid}", zorder=6,
                 label=f"V{sid} ({sensor_kinds[i]} sensor)")
-        ax.annotate(f"V{sid}", sr[i], xytext=(6, 5), textcoords="offset points", fontsize=8.5, zorder=7)
+        labels.add(f"V{sid}", sr[i], (6, 5), always=True)
     for k, oid in enumerate(object_ids):
         ax.plot(orr[k, 0], orr[k, 1], ls="none", marker="D", ms=7,
                 mfc=CLASS_COLOURS.get(int(object_labels[k]), "0.5"), mec="white", mew=0.7,
                 gid=f"object:{oid}", zorder=5, label=f"O{oid}")
-        ax.annotate(f"O{oid}", orr[k], xytext=(6, -10), textcoords="offset points", fontsize=8.5, zorder=7)
-
-    fname = _frame_name(frame)
-    set_square_extent(ax, max(float(bounds.r_outer.max()), R_GEO), fname)
+        labels.add(f"O{oid}", orr[k], (6, -10))
     when = "" if t_s is None else f" at t = {t_s / 3600.0:.2f} h"
     ax.set_title(title or f"Space system architecture{when} ({fname} frame)")
     handles = [
@@ -165,7 +165,44 @@ def draw_architecture(bounds: CellBounds, *, earth_angle_rad: float,
         handles += [Line2D([], [], color=sensor_colour(i), lw=1.0, label=f"3\u03c3 ellipse, tracks of V{sid}")
                     for i, sid in enumerate(sensor_ids) if sid in est_owners]
     legend_outside(ax, handles=handles)
+    skipped = labels.place()  # last: on the laid-out figure
+    if skipped:
+        ax.text(0.01, 0.01, f"{skipped} object labels left out where markers crowd", transform=ax.transAxes,
+                fontsize=7.5, color="0.35", ha="left", va="bottom", gid="labels-left-out")
     return fig
+
+
+class _Labels:
+    """Marker labels that keep clear of each other: :meth:`add` collects them (sensors first,
+    ``always`` drawn; then objects in order), :meth:`place` lays out the figure and draws
+    each label whose text box (at its offset in points from its point) overlaps none drawn
+    before it; it returns how many it left out."""
+
+    def __init__(self, ax, fontsize: float = 8.5):
+        self.ax, self.fontsize = ax, fontsize
+        self.todo: list = []
+
+    def add(self, text: str, xy, offset, always: bool = False) -> None:
+        self.todo.append((text, np.asarray(xy, dtype=float), offset, always))
+
+    def place(self) -> int:
+        fig = self.ax.figure
+        fig.draw_without_rendering()  # the layout moves the Axes: place on the final one
+        scale = 72.0 / fig.dpi
+        boxes: list[tuple[float, float, float, float]] = []  # drawn text boxes [points]
+        skipped = 0
+        fs = self.fontsize
+        for text, xy, offset, always in self.todo:
+            x, y = self.ax.transData.transform(xy) * scale
+            x0, y0 = x + offset[0], y + offset[1]
+            # the text's extent with a margin (DejaVu Sans: digits 0.64 em wide, "O" and "V" under 0.8 em)
+            box = (x0 - 1.0, y0 - 0.3 * fs, x0 + 0.72 * fs * len(text) + 1.0, y0 + fs)
+            if not always and any(b[0] < box[2] and box[0] < b[2] and b[1] < box[3] and box[1] < b[3] for b in boxes):
+                skipped += 1
+                continue
+            boxes.append(box)
+            self.ax.annotate(text, xy, xytext=offset, textcoords="offset points", fontsize=fs, zorder=7)
+        return skipped
 
 
 def _draw_estimates(ax, estimates, sensor_ids: list[int], rotation: float, colour: str | None = None) -> set[int]:

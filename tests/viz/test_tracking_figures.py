@@ -289,3 +289,25 @@ def test_map_draws_only_its_sensors_tracks(rec, tiny_recording):
         plain = plots.map_figure(r)
         assert not any(str(a.get_gid()).startswith(("estimate:", "ellipse:")) for a in plain.axes[0].lines)
         assert "3\u03c3 position ellipse" not in legend_texts(plain)
+
+
+def test_architecture_labels_keep_clear_of_each_other(rec):
+    """leo-meo-mix crowds 20 LEO objects round the Earth: labels that would overlap a drawn
+    one are left out and counted in a note; every sensor keeps its label."""
+    fig = plots.architecture_figure(rec, rec.n_steps - 1)
+    ax = fig.axes[0]
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    canvas = FigureCanvasAgg(fig)
+    canvas.draw()
+    r = canvas.get_renderer()
+    labels = [t for t in ax.texts if t.get_gid() != "labels-left-out"]
+    names = [t.get_text() for t in labels]
+    assert {f"V{s}" for s in rec.sensor_ids.tolist()} <= set(names)
+    labels_o = [t for t in labels if t.get_text().startswith("O")]
+    boxes = [t.get_window_extent(r) for t in labels_o]
+    overlaps = [(i, j) for i in range(len(boxes)) for j in range(i) if boxes[i].overlaps(boxes[j])]
+    assert overlaps == [], [(labels_o[i].get_text(), boxes[i], labels_o[j].get_text(), boxes[j]) for i, j in overlaps]
+    note = [t for t in ax.texts if t.get_gid() == "labels-left-out"]
+    left_out = len(rec.object_ids) - sum(n.startswith("O") for n in names)
+    assert left_out > 0 and len(note) == 1 and note[0].get_text().startswith(f"{left_out} object labels left out")
