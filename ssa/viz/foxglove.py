@@ -9,7 +9,7 @@ the published Foxglove schemas (``foxglove-schemas-protobuf``):
 | ``/foxglove/tf`` | ``foxglove.FrameTransforms`` | every step | ``inertial`` -> ``earth_fixed``: rotation by theta_E about z |
 | ``/foxglove/scene_static`` | ``foxglove.SceneUpdate`` | once, first step | Earth sphere and a meridian, the polar grid (``earth_fixed``); GEO circle, orbits of objects and space sensors (``inertial``) |
 | ``/foxglove/scene`` | ``foxglove.SceneUpdate`` | every step (exactly one) | objects (spheres, F black, G vermillion), sensors (cubes: ground, spheres: space), labels, communication links (``inertial``) |
-| ``/foxglove/scene``, with tracking | ``foxglove.SceneUpdate`` | every step | one entity ``tracks:<id>`` per sensor: its tracks (spheres in its colour, opaque when confirmed, faint when tentative; lost ones left out), labels ``T<track id>`` and 3-sigma position ellipses (``inertial``) |
+| ``/foxglove/scene``, with tracking | ``foxglove.SceneUpdate`` | every step | one entity ``tracks:<id>`` per sensor: its tracks (spheres in its colour, opaque when confirmed, faint when tentative; lost ones left out), labels ``T<track id>``; one entity ``ellipses:<id>``: their 3-sigma position ellipses, as flat translucent spheroids scaled and turned to the covariance (``inertial``; a spheroid is one primitive where a drawn outline took 48 points) |
 | ``/foxglove/field_of_regard/<id>`` | ``foxglove.SceneUpdate`` | first step and whenever sensor ``<id>``'s field of regard changes | its cells as filled annular sectors (``earth_fixed``) |
 
 Lengths are km (Foxglove's unit is nominally the metre; the scene is just drawn at
@@ -137,6 +137,20 @@ def _pb():
     from foxglove_schemas_protobuf.SceneUpdate_pb2 import SceneUpdate
 
     return SceneUpdate, FrameTransforms, LinePrimitive
+
+
+def ellipse_axes(P, k: float = 3.0) -> tuple[np.ndarray, np.ndarray]:
+    """The k-sigma ellipses of 2x2 covariances P (T, 2, 2) [km^2] as (full axis lengths
+    (T, 2) [km], major first; angle of the major axis from x (T,) [rad]): what a sphere
+    primitive scaled to (major, minor, minor) and turned by the angle about z draws."""
+    P = np.asarray(P, dtype=float).reshape(-1, 2, 2)
+    a, d = P[:, 0, 0], P[:, 1, 1]
+    b = 0.5 * (P[:, 0, 1] + P[:, 1, 0])
+    half = np.hypot(0.5 * (a - d), b)
+    l1 = 0.5 * (a + d) + half
+    l2 = np.maximum(0.5 * (a + d) - half, 0.0)
+    angle = 0.5 * np.arctan2(2.0 * b, a - d)
+    return 2.0 * k * np.sqrt(np.column_stack([l1, l2])), angle
 
 
 def _colour(msg, rgb, a=1.0):
@@ -281,16 +295,19 @@ class _SceneWriter:
     def write_tracks(self, up, ns, tracks) -> None:
         """One entity per sensor with its tracks at the step (``ssa.replay.tracking.message_tracks``;
         an empty entity clears the last step's)."""
-        from ssa.viz.drawing import covariance_ellipse
-
         for sid, tid, status, state, cov in tracks:
             e = _entity(up, ns, FRAME_INERTIAL, f"tracks:{sid}", locked=False)
+            el = _entity(up, ns, FRAME_INERTIAL, f"ellipses:{sid}", locked=False)
             keep = np.flatnonzero(status != 2)
             rgb = self._sensor_rgb(sid)
-            rings = covariance_ellipse(state[keep, :2], cov[keep, :2, :2], 3.0, n=49)[:, :-1]
-            for k, ring in zip(keep.tolist(), rings):
+            diameters, angles = ellipse_axes(cov[keep, :2, :2], 3.0)
+            for k, d, ang in zip(keep.tolist(), diameters, angles):
                 _sphere(e, state[k, :2], 700.0, rgb, 0.95 if status[k] == 1 else 0.4)
-                _line(e, self.L.LINE_LOOP, ring, rgb, 1.5, 0.9)
+                s = _sphere(el, state[k, :2], 1.0, rgb, 0.25)
+                s.size.x, s.size.y, s.size.z = float(d[0]), float(d[1]), float(d[1])
+                q = quaternion_z(ang)
+                s.pose.orientation.x, s.pose.orientation.y, s.pose.orientation.z, s.pose.orientation.w = \
+                    (float(v) for v in q)
                 _text(e, state[k, :2], f"T{int(tid[k])}", rgb=rgb, size=11.0)
 
     # -- per step --------------------------------------------------------------

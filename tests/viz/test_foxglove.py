@@ -306,3 +306,18 @@ def test_cli_export_foxglove(recording, tmp_path, capsys):
     err = capsys.readouterr().err
     assert "input:" in err and "Traceback" not in err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["f.mcap"]
+
+
+def test_ellipse_axes_match_the_eigen_decomposition():
+    rng = np.random.default_rng(3)
+    A = rng.normal(size=(200, 2, 2)) * rng.uniform(0.1, 1e3, size=(200, 1, 1))
+    P = np.concatenate([A @ A.transpose(0, 2, 1), [np.diag([4.0, 1.0]), np.diag([1.0, 4.0]), np.eye(2) * 9.0]])
+    d, ang = fx.ellipse_axes(P, 3.0)
+    w, v = np.linalg.eigh(P)
+    np.testing.assert_allclose(d, 6.0 * np.sqrt(w[:, ::-1]), rtol=1e-9)
+    major = np.column_stack([np.cos(ang), np.sin(ang)])
+    iso = np.isclose(w[:, 0], w[:, 1])
+    # the major axis is the top eigenvector up to sign (any direction for a circle)
+    np.testing.assert_allclose(np.abs(np.einsum("ti,ti->t", major, v[:, :, 1]))[~iso], 1.0, rtol=1e-9)
+    assert d[-1].tolist() == [18.0, 18.0] and d[-3].tolist() == [12.0, 6.0] and ang[-3] == 0.0
+    assert ang[-2] == pytest.approx(np.pi / 2)

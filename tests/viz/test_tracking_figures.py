@@ -238,19 +238,26 @@ def test_foxglove_scene_has_each_sensors_tracks_and_ellipses(rec, path, tmp_path
     scenes = _scenes(out)
     assert len(scenes) == len(d.t_s)
     for k, (_lt, up) in enumerate(scenes):
-        ents = {e.id: e for e in up.entities if e.id.startswith("tracks:")}
-        assert sorted(ents) == sorted(f"tracks:{s}" for s in rec.sensor_ids.tolist())
+        ents = {e.id: e for e in up.entities if e.id.startswith(("tracks:", "ellipses:"))}
+        sids = rec.sensor_ids.tolist()
+        assert sorted(ents) == sorted([f"tracks:{s}" for s in sids] + [f"ellipses:{s}" for s in sids])
         idx = d.at(k)
-        for sid in rec.sensor_ids.tolist():
+        for sid in sids:
             mine = idx[(d.tracks.sensor_ids[idx] == sid) & (d.tracks.status[idx] != 2)]
-            e = ents[f"tracks:{sid}"]
-            assert len(e.spheres) == len(e.lines) == len(e.texts) == mine.size
+            e, el = ents[f"tracks:{sid}"], ents[f"ellipses:{sid}"]
+            assert len(e.spheres) == len(el.spheres) == len(e.texts) == mine.size and not e.lines
             assert [t.text for t in e.texts] == [f"T{t}" for t in d.tracks.track_ids[mine].tolist()]
-            for sph, ln, i in zip(e.spheres, e.lines, mine.tolist()):
+            for sph, ell, i in zip(e.spheres, el.spheres, mine.tolist()):
                 assert (sph.pose.position.x, sph.pose.position.y) == tuple(d.tracks.state[i, :2])
-                pts = np.array([(p.x, p.y) for p in ln.points]) - d.tracks.state[i, :2]
+                assert (ell.pose.position.x, ell.pose.position.y) == tuple(d.tracks.state[i, :2])
+                # the drawn spheroid's x-y section is the 3-sigma ellipse: R diag(s / 6)^2 R^T = P
+                o = ell.pose.orientation
+                assert o.x == o.y == 0.0
+                phi = 2.0 * np.arctan2(o.z, o.w)
+                R = np.array([[np.cos(phi), -np.sin(phi)], [np.sin(phi), np.cos(phi)]])
                 P = d.tracks.covariance[i, :2, :2]
-                np.testing.assert_allclose(np.einsum("ni,ij,nj->n", pts, np.linalg.inv(P), pts), 9.0, rtol=1e-6)
+                drawn = R @ np.diag([(ell.size.x / 6.0) ** 2, (ell.size.y / 6.0) ** 2]) @ R.T
+                np.testing.assert_allclose(drawn, P, rtol=1e-6, atol=1e-9 * np.trace(P))
 
 
 def test_foxglove_export_without_tracking_adds_no_track_entities(tiny_recording, tmp_path, monkeypatch):
