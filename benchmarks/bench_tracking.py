@@ -20,9 +20,11 @@ from benchmarks._timing import Result, best_time
 from orbits.constants import MU_EARTH, R_EARTH
 from orbits.twobody import propagate_states
 from ssa.track.measurement import RADAR, range_bearing, wrap_angle
+from ssa.track.tracks import escaped
 from ssa.track.ukf import PARALLEL_MIN, UKFParams, process_noise, ukf_predict, ukf_update, weights
 
 GOAL_MS = 10.0
+R_MAX_DOMAIN = 44_164.0  # [km] the default grid's outer radius (GEO + 2,000 km)
 DT = 60.0
 NOTE = "2-core machine shared with other engineers: figures are noisy"
 PARAMS = UKFParams()
@@ -146,6 +148,13 @@ def run(quick: bool) -> list[Result]:
                 f"{per_track_fp * n * 1e3:.4g} ms ({per_track_fp * n * 1e3 / fast:.0f}x); " + NOTE,
             )
         )
+    # the escape test every predict runs first (ssa.track.tracks.escaped), against the UKF step
+    n = 10**4
+    x, P, sensor, z = _tracks(n, rng)
+    esc = best_time(lambda: escaped(x, P, R_MAX_DOMAIN, MU_EARTH)) * 1e3
+    ukf = best_time(lambda: _step(x, P, sensor, z), repeat=5) * 1e3
+    out.append(Result(name=f"escape test, {n:.0e} tracks", value=esc, unit="ms/step", baseline=ukf,
+                      baseline_name="UKF predict + update of the same tracks", note=NOTE))
     # above ssa.track.ukf.PARALLEL_MIN (about 29,000 tracks) a step uses both cores:
     # the largest size forced onto one thread, against both
     n = sizes[-1] if sizes[-1] * 9 >= PARALLEL_MIN else 10**5

@@ -39,7 +39,7 @@ from ssa.track.iod import initial_state
 from ssa.track.looks import innovation_renyi_gain, objects_in_looks, visible
 from ssa.track.measurement import sample_measurements
 from ssa.track.records import SEARCH_LOOK, TRACK_LOOK, Measurements, TrackingStep
-from ssa.track.tracks import CONFIRMED, LOST, TENTATIVE, TrackTable, confirm
+from ssa.track.tracks import CONFIRMED, LOST, TENTATIVE, TrackTable, confirm, escaped
 from ssa.track.ukf import UKFParams, innovation, predict_measurement, ukf_predict, ukf_update
 from ssa.track.values import (categorical_renyi_gain, orbit_horizon, position_miss_probability, ternary_look_value,
                               track_look_value)
@@ -121,22 +121,6 @@ class Tracker:
         """Position tolerance [km] (T,) of tracks predicted in ``cells`` (-1: outside the domain)."""
         return np.where(cells >= 0, self.cell_eps[np.maximum(cells, 0)], self.outside_eps)
 
-    def _escaped(self, x: np.ndarray, P: np.ndarray) -> np.ndarray:
-        """(T,) bool: estimates x (T, 4), P (T, 4, 4) that no longer describe an Earth orbit the
-        domain can hold: an open orbit (vis-viva 1 / a <= 0; every object of the domain is
-        bound), a position spread sqrt(trace P_pos) beyond the domain's outer radius, or a
-        non-finite or non-positive position block. A tentative track out of every sensor's
-        view counts no misses; without this test its estimate could drift without bound
-        (seen: 1e19 km) until its covariance broke the filter."""
-        r = np.hypot(x[:, 0], x[:, 1])
-        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-            inv_a = 2.0 / r - (x[:, 2] ** 2 + x[:, 3] ** 2) / self.mu
-            p00, p11, p01 = P[:, 0, 0], P[:, 1, 1], P[:, 0, 1]
-            ok = (np.isfinite(x).all(axis=1) & np.isfinite(P).all(axis=(1, 2)) & (inv_a > 0.0)
-                  & (p00 > 0.0) & (p11 > 0.0) & (p00 * p11 - p01 * p01 > 0.0)
-                  & (p00 + p11 <= self.r_max ** 2))
-        return ~ok
-
     def _knows_cell(self, P: np.ndarray, cells: np.ndarray) -> np.ndarray:
         """(T,) bool: the position of tracks with covariances ``P`` (T, 4, 4) predicted in
         ``cells`` is known to within its tolerance: P(error > epsilon) <= ``lost_probability``."""
@@ -170,8 +154,10 @@ class Tracker:
         src = dst = dep = np.empty(0, np.int64)
         dep_logp = np.empty((0, logp.shape[1]))
         if len(t) and k > 0:
-            # a track whose estimate has escaped (see _escaped) is lost where it is, unpredicted
-            esc = self._escaped(t.x, t.P)
+            # a track whose estimate has escaped (ssa.track.tracks.escaped) is lost where it is,
+            # unpredicted: a tentative track out of every sensor's view counts no misses, and one
+            # had drifted to 1e19 km until its covariance broke the filter
+            esc = escaped(t.x, t.P, self.r_max, self.mu)
             go = np.flatnonzero(~esc)
             x, P, cell = t.x.copy(), t.P.copy(), t.cell.copy()
             known = np.zeros(len(t), dtype=bool)

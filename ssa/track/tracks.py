@@ -5,7 +5,8 @@ map does; its state is planar inertial ``x`` = [x, y, vx, vy] (km, km/s) with co
 ``P`` (4, 4), valid at the time of the last predict. Status (as recorded):
 ``TENTATIVE`` (0) until ``confirm_hits`` associated updates, then ``CONFIRMED`` (1);
 ``LOST`` (2) in the step it is dropped (missed ``miss_limit`` looks in a row, or its
-position no longer known to within the tolerance, Figure 6.5's dashed arrows).
+position no longer known to within the tolerance, Figure 6.5's dashed arrows, or its
+estimate :func:`escaped`).
 
 Rows are kept in creation order (track ids increase), so that every selection below is
 deterministic; removing rows keeps that order.
@@ -101,3 +102,20 @@ def cell_moves(sensor: np.ndarray, old_cell: np.ndarray, new_cell: np.ndarray, n
     left = np.unique(sensor[moved] * n_cells + old_cell[moved])
     vacated = left[~np.isin(left, still)]
     return src, dst, vacated
+
+
+def escaped(x: np.ndarray, P: np.ndarray, r_max: float, mu: float) -> np.ndarray:
+    """(T,) bool: estimates x (T, 4) [km, km/s], P (T, 4, 4) that no longer describe an Earth
+    orbit a domain of outer radius ``r_max`` [km] can hold: an open orbit (vis-viva
+    1 / a = 2 / r - v^2 / mu <= 0, mu [km^3/s^2]; every object of the domain is bound), a
+    position spread sqrt(trace P_pos) beyond ``r_max``, or a non-finite or non-positive
+    position block."""
+    x = np.asarray(x, dtype=np.float64)
+    P = np.asarray(P, dtype=np.float64)
+    r = np.hypot(x[:, 0], x[:, 1])
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        inv_a = 2.0 / r - (x[:, 2] ** 2 + x[:, 3] ** 2) / mu
+        p00, p11, p01 = P[:, 0, 0], P[:, 1, 1], P[:, 0, 1]
+        ok = (np.isfinite(x).all(axis=1) & np.isfinite(P).all(axis=(1, 2)) & (inv_a > 0.0)
+              & (p00 > 0.0) & (p11 > 0.0) & (p00 * p11 - p01 * p01 > 0.0) & (p00 + p11 <= r_max ** 2))
+    return ~ok
