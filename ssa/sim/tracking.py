@@ -104,7 +104,6 @@ class Tracker:
             else np.full(self.N, float(p.epsilon_km))
         self.outside_eps = float(self.cell_eps.max())
         self.r_max = float(np.max(g.r_outer))  # [km] the domain's outer radius
-        self.mu = self.ukf.mu
         # range sigma of an angles-only start: the bearing crosses its cell radially (depth)
         # or along the arc (width); half the longer side keeps the object within 2 sigma
         self.cell_reach = 0.5 * np.maximum(self.cell_depth, width)
@@ -157,7 +156,7 @@ class Tracker:
             # a track whose estimate has escaped (ssa.track.tracks.escaped) is lost where it is,
             # unpredicted: a tentative track out of every sensor's view counts no misses, and one
             # had drifted to 1e19 km until its covariance broke the filter
-            esc = escaped(t.x, t.P, self.r_max, self.mu)
+            esc = escaped(t.x, t.P, self.r_max, self.ukf.mu)
             go = np.flatnonzero(~esc)
             x, P, cell = t.x.copy(), t.P.copy(), t.cell.copy()
             known = np.zeros(len(t), dtype=bool)
