@@ -150,9 +150,13 @@ def test_unreachable_scheduler_exit_2(tmp_path, capsys, monkeypatch):
     assert time.monotonic() - t0 < 20
 
 
-def _interrupt_when_runs_finished(tmp_path, engine: list[str], sig: int, finished: int = 1):
+def _interrupt_when_runs_finished(tmp_path, engine: list[str], sig: int, finished: int = 2):
     """Start a 40-run study in a subprocess, send ``sig`` once ``finished`` recordings exist;
-    returns (process, stdout, stderr, per-run table path, recording directory)."""
+    returns (process, stdout, stderr, per-run table path, recording directory).
+
+    A recording is closed before its run's row reaches the parent, so a signal sent as the
+    first recording appears can find no finished row; by the time the second run (one worker,
+    in order) has closed its recording, the first run's row has long arrived."""
     rec, out, summ = tmp_path / "rec", tmp_path / "runs.csv", tmp_path / "summary.csv"
     rec.mkdir()
     env = {**os.environ, "PYTHONPATH": str(Path(__file__).parents[2])}
