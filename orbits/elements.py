@@ -29,6 +29,7 @@ __all__ = [
     "E_CIRCULAR",
     "Elements",
     "elements_to_state",
+    "inverse_semi_major_axis",
     "state_to_elements",
     "true_to_eccentric",
     "eccentric_to_true",
@@ -153,6 +154,16 @@ def elements_to_state(a, e, omega, nu, mu=MU_EARTH):
     return r, v
 
 
+def inverse_semi_major_axis(r, v, mu=MU_EARTH) -> np.ndarray:
+    """1 / a [1/km] of planar states r [km], v [km/s] of shape (..., 2) by vis-viva,
+    2 / |r| - |v|^2 / mu (mu [km^3/s^2]): > 0 bound, 0 parabolic, < 0 hyperbolic; inf at
+    r = 0 and NaN for a non-finite state, without warnings. Plain arrays (no units)."""
+    r = np.asarray(r, dtype=np.float64)
+    v = np.asarray(v, dtype=np.float64)
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        return 2.0 / np.hypot(r[..., 0], r[..., 1]) - (v[..., 0] ** 2 + v[..., 1] ** 2) / mu
+
+
 def state_to_elements(r, v, mu=MU_EARTH) -> Elements:
     """Planar elements of inertial states r [km], v [km/s] of shape (..., 2).
 
@@ -174,7 +185,7 @@ def state_to_elements(r, v, mu=MU_EARTH) -> Elements:
     rn = np.hypot(x, y)
     h = x * vy - y * vx
     with np.errstate(divide="ignore", invalid="ignore"):
-        inv_a = 2.0 / rn - (vx * vx + vy * vy) / mu
+        inv_a = inverse_semi_major_axis(r, v, mu)
         a = 1.0 / inv_a
         # e vector = (v x h)/mu - r/|r|, with h along +z: v x h = (vy h, -vx h)
         ex = vy * h / mu - x / rn

@@ -157,17 +157,22 @@ class Tracker:
             # unpredicted: a tentative track out of every sensor's view counts no misses, and one
             # had drifted to 1e19 km until its covariance broke the filter
             esc = escaped(t.x, t.P, self.r_max, self.ukf.mu)
-            go = np.flatnonzero(~esc)
-            x, P, cell = t.x.copy(), t.P.copy(), t.cell.copy()
-            known = np.zeros(len(t), dtype=bool)
-            if len(go):
-                x[go], P[go] = ukf_predict(t.x[go], t.P[go], self.world.step_s, self.ukf)
-                cell[go] = self.world.grid.cell_of(inertial_to_fixed(x[go, :2], kin.theta))
-                # known: the position is known to within epsilon (by default half the predicted
-                # cell's smaller side: beyond it the track no longer knows its cell). A confirmed
-                # track that no longer knows it is lost; a tentative one, wide by construction, is
-                # lost by its misses only (or when it escapes)
-                known[go] = self._knows_cell(P[go], cell[go])
+            # known: the position is known to within epsilon (by default half the predicted cell's
+            # smaller side: beyond it the track no longer knows its cell). A confirmed track that
+            # no longer knows it is lost; a tentative one, wide by construction, is lost by its
+            # misses only (or when it escapes)
+            if not esc.any():  # the usual case: every track is predicted, no copies
+                x, P = ukf_predict(t.x, t.P, self.world.step_s, self.ukf)
+                cell = self.world.grid.cell_of(inertial_to_fixed(x[:, :2], kin.theta))
+                known = self._knows_cell(P, cell)
+            else:
+                go = np.flatnonzero(~esc)
+                x, P, cell = t.x.copy(), t.P.copy(), t.cell.copy()
+                known = np.zeros(len(t), dtype=bool)
+                if len(go):
+                    x[go], P[go] = ukf_predict(t.x[go], t.P[go], self.world.step_s, self.ukf)
+                    cell[go] = self.world.grid.cell_of(inertial_to_fixed(x[go, :2], kin.theta))
+                    known[go] = self._knows_cell(P[go], cell[go])
             newly_lost = ((t.status == CONFIRMED) & ~known) | esc
             moved = ~newly_lost & (cell != t.cell) & (t.cell >= 0) & t.holds
             carried = moved & (cell >= 0)

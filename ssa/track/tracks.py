@@ -18,6 +18,8 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 
+from orbits.elements import inverse_semi_major_axis
+
 TENTATIVE, CONFIRMED, LOST = 0, 1, 2
 STATUS_NAMES = {TENTATIVE: "tentative", CONFIRMED: "confirmed", LOST: "lost"}
 
@@ -112,9 +114,8 @@ def escaped(x: np.ndarray, P: np.ndarray, r_max: float, mu: float) -> np.ndarray
     position block."""
     x = np.asarray(x, dtype=np.float64)
     P = np.asarray(P, dtype=np.float64)
-    r = np.hypot(x[:, 0], x[:, 1])
-    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
-        inv_a = 2.0 / r - (x[:, 2] ** 2 + x[:, 3] ** 2) / mu
+    inv_a = inverse_semi_major_axis(x[:, :2], x[:, 2:], mu)
+    with np.errstate(invalid="ignore", over="ignore"):
         p00, p11, p01 = P[:, 0, 0], P[:, 1, 1], P[:, 0, 1]
         ok = (np.isfinite(x).all(axis=1) & np.isfinite(P).all(axis=(1, 2)) & (inv_a > 0.0)
               & (p00 > 0.0) & (p11 > 0.0) & (p00 * p11 - p01 * p01 > 0.0) & (p00 + p11 <= r_max ** 2))

@@ -23,6 +23,7 @@ import numpy as np
 from scipy.special import erfc, logsumexp, xlogy
 
 from orbits.constants import MU_EARTH, SIDEREAL_DAY
+from orbits.elements import inverse_semi_major_axis
 from ssa.core.checks import check_scalar
 
 __all__ = ["categorical_renyi_gain", "orbit_horizon", "position_miss_probability", "ternary_look_value",
@@ -143,11 +144,11 @@ def orbit_horizon(x, mu: float = MU_EARTH, cap: float = SIDEREAL_DAY) -> np.ndar
     <= 0) gets ``cap``. The horizon at which a track look's value is also weighed: the
     object comes round again after one period, and its track should still know its cell."""
     x = np.asarray(x, dtype=np.float64).reshape(-1, 4)
-    r = np.hypot(x[:, 0], x[:, 1])
-    inv_a = 2.0 / np.maximum(r, 1e-9) - (x[:, 2] ** 2 + x[:, 3] ** 2) / mu
+    inv_a = inverse_semi_major_axis(x[:, :2], x[:, 2:], mu)
     closed = inv_a > 0.0
     period = np.full(len(x), float(cap))
-    period[closed] = np.minimum(2.0 * math.pi * np.sqrt(inv_a[closed] ** -3.0 / mu), cap)
+    with np.errstate(divide="ignore"):
+        period[closed] = np.minimum(2.0 * math.pi * np.sqrt(inv_a[closed] ** -3.0 / mu), cap)
     return period
 
 

@@ -12,6 +12,7 @@ from orbits.elements import (
     eccentric_to_mean,
     eccentric_to_true,
     elements_to_state,
+    inverse_semi_major_axis,
     mean_to_eccentric,
     mean_to_true,
     state_to_elements,
@@ -120,6 +121,30 @@ def test_elements_state_round_trip(a, e, om, nu):
     r2, v2 = elements_to_state(el.a, el.e, el.omega, el.nu)
     np.testing.assert_allclose(r2, r, rtol=0, atol=1e-11 * a)
     np.testing.assert_allclose(v2, v, rtol=0, atol=1e-11 * np.linalg.norm(v))
+
+
+@given(
+    a=st.floats(6_600.0, 200_000.0),
+    e=st.floats(0.0, 0.99),
+    om=st.floats(0.0, TWO_PI, exclude_max=True),
+    nu=st.floats(0.0, TWO_PI, exclude_max=True),
+)
+def test_inverse_semi_major_axis_of_an_ellipse(a, e, om, nu):
+    """1 / a from a state built from its elements, at any point of the orbit."""
+    r, v = elements_to_state(a, e, om, nu)
+    assert inverse_semi_major_axis(r, v) == pytest.approx(1.0 / a, rel=1e-10)
+
+
+def test_inverse_semi_major_axis_unbound_and_degenerate():
+    r = np.array([[7000.0, 0.0], [7000.0, 0.0], [7000.0, 0.0], [0.0, 0.0], [np.nan, 0.0]])
+    v_esc = np.sqrt(2 * MU_EARTH / 7000.0)
+    v = np.array([[0.0, v_esc], [0.0, 1.5 * v_esc], [0.0, 0.5 * v_esc], [0.0, 1.0], [0.0, 1.0]])
+    with np.errstate(all="raise"):
+        inv = inverse_semi_major_axis(r, v)
+    assert inv[0] == pytest.approx(0.0, abs=1e-18)  # parabolic
+    assert inv[1] < 0.0 < inv[2]  # hyperbolic, bound
+    assert np.isposinf(inv[3]) and np.isnan(inv[4])
+    assert inverse_semi_major_axis(r[0], v[2]).shape == ()
 
 
 def test_near_circular_convention():
