@@ -155,6 +155,13 @@ def run(quick: bool) -> list[Result]:
     ukf = best_time(lambda: _step(x, P, sensor, z), repeat=5) * 1e3
     out.append(Result(name=f"escape test, {n:.0e} tracks", value=esc, unit="ms/step", baseline=ukf,
                       baseline_name="UKF predict + update of the same tracks", note=NOTE))
+    # the tracker predicts each track from its last update (ssa.sim.tracking): coasting tracks
+    # propagate over hours at once, which the universal-variable solver takes more iterations for
+    dts = rng.uniform(DT, 86_164.0, n)
+    coast = best_time(lambda: ukf_predict(x, P, dts, PARAMS), repeat=5) * 1e3
+    step = best_time(lambda: ukf_predict(x, P, DT, PARAMS), repeat=5) * 1e3
+    out.append(Result(name=f"UKF predict over coasts of 60 s to 1 day, {n:.0e} tracks", value=coast,
+                      unit="ms/step", baseline=step, baseline_name="the same predict over 60 s", note=NOTE))
     # above ssa.track.ukf.PARALLEL_MIN (about 29,000 tracks) a step uses both cores:
     # the largest size forced onto one thread, against both
     n = sizes[-1] if sizes[-1] * 9 >= PARALLEL_MIN else 10**5

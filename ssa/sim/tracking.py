@@ -161,8 +161,11 @@ class Tracker:
             # smaller side: beyond it the track no longer knows its cell). A confirmed track that
             # no longer knows it is lost; a tentative one, wide by construction, is lost by its
             # misses only (or when it escapes)
+            t_now = k * self.world.step_s
+            # from the last update, in one transform: chained steps refit a Gaussian at each step and,
+            # over a coast of hours, end far more confident than the truth warrants (docs/tracking.md)
             if not esc.any():  # the usual case: every track is predicted, no copies
-                x, P = ukf_predict(t.x, t.P, self.world.step_s, self.ukf)
+                x, P = ukf_predict(t.x_u, t.P_u, t_now - t.t_u, self.ukf)
                 cell = self.world.grid.cell_of(inertial_to_fixed(x[:, :2], kin.theta))
                 known = self._knows_cell(P, cell)
             else:
@@ -170,7 +173,7 @@ class Tracker:
                 x, P, cell = t.x.copy(), t.P.copy(), t.cell.copy()
                 known = np.zeros(len(t), dtype=bool)
                 if len(go):
-                    x[go], P[go] = ukf_predict(t.x[go], t.P[go], self.world.step_s, self.ukf)
+                    x[go], P[go] = ukf_predict(t.x_u[go], t.P_u[go], t_now - t.t_u[go], self.ukf)
                     cell[go] = self.world.grid.cell_of(inertial_to_fixed(x[go, :2], kin.theta))
                     known[go] = self._knows_cell(P[go], cell[go])
             newly_lost = ((t.status == CONFIRMED) & ~known) | esc
@@ -408,6 +411,7 @@ class Tracker:
             res = ukf_update(tr.x[hit_t], tr.P[hit_t], m.z[mm], m.sensor_r[mm], self.sr[m.taker[mm]],
                              self.sb[m.taker[mm]], self.ukf)
             tr.x[hit_t], tr.P[hit_t] = res.x, res.P
+            tr.anchor(hit_t, t_s)
             tr.hits[hit_t] += 1
             tr.object_id[hit_t] = self.world.object_ids[m.object_index[mm]]
             np.add.at(associated, d_r[hit_d], 1)

@@ -2,7 +2,10 @@
 
 A track belongs to one sensor (``sensor``, a row of the run's sensor table), as a belief
 map does; its state is planar inertial ``x`` = [x, y, vx, vy] (km, km/s) with covariance
-``P`` (4, 4), valid at the time of the last predict. Status (as recorded):
+``P`` (4, 4), valid at the time of the last predict, and ``x_u``, ``P_u`` the same at
+``t_u``, its last update (or start): a track is predicted from there, in one unscented
+transform over the whole time since, not step by step (docs/tracking.md, "The filter").
+Status (as recorded):
 ``TENTATIVE`` (0) until ``confirm_hits`` associated updates, then ``CONFIRMED`` (1);
 ``LOST`` (2) in the step it is dropped (missed ``miss_limit`` looks in a row, or its
 position no longer known to within the tolerance, Figure 6.5's dashed arrows, or its
@@ -40,13 +43,17 @@ class TrackTable:
     born_s: np.ndarray  # (T,) float64 time the track was started [s]
     holds: np.ndarray  # (T,) bool: its cell's belief map row is its object's (it carries it on a move)
     belief: np.ndarray  # (T, K) float64 log belief it took along while it could not say its cell
+    x_u: np.ndarray  # (T, 4) state at the last update (or start)
+    P_u: np.ndarray  # (T, 4, 4) its covariance
+    t_u: np.ndarray  # (T,) float64 time of the last update (or start) [s]
 
     @classmethod
     def empty(cls) -> "TrackTable":
         return cls(ids=np.empty(0, np.int64), sensor=np.empty(0, np.int64), status=np.empty(0, np.uint8),
                    x=np.empty((0, 4)), P=np.empty((0, 4, 4)), hits=np.empty(0, np.int64),
                    misses=np.empty(0, np.int64), object_id=np.empty(0, np.int64), cell=np.empty(0, np.int64),
-                   born_s=np.empty(0), holds=np.empty(0, bool), belief=np.empty((0, 3)))
+                   born_s=np.empty(0), holds=np.empty(0, bool), belief=np.empty((0, 3)), x_u=np.empty((0, 4)),
+                   P_u=np.empty((0, 4, 4)), t_u=np.empty(0))
 
     def __len__(self) -> int:
         return len(self.ids)
@@ -70,7 +77,15 @@ class TrackTable:
                    status=np.full(m, TENTATIVE, np.uint8), x=x, P=P, hits=np.ones(m, np.int64),
                    misses=np.zeros(m, np.int64), object_id=object_id.astype(np.int64),
                    cell=cell.astype(np.int64), born_s=np.full(m, float(t)), holds=np.ones(m, bool),
-                   belief=np.zeros((m, 3)))
+                   belief=np.zeros((m, 3)), x_u=np.array(x, dtype=np.float64), P_u=np.array(P, dtype=np.float64),
+                   t_u=np.full(m, float(t)))
+
+    def anchor(self, rows: np.ndarray, t: float) -> None:
+        """Make the current x, P of ``rows`` (indices or a (T,) mask) the state predictions
+        start from, at time t [s] (after an update)."""
+        self.x_u[rows] = self.x[rows]
+        self.P_u[rows] = self.P[rows]
+        self.t_u[rows] = float(t)
 
 
 def confirm(status: np.ndarray, hits: np.ndarray, confirm_hits: int, localised: np.ndarray | None = None) -> np.ndarray:

@@ -235,6 +235,7 @@ def test_track_leaving_the_domain_takes_its_belief_along_and_puts_it_back_on_ret
     # 50 km inside the outer edge, 3 km/s outwards (a bound orbit: escape speed there is
     # 4.3 km/s): out of the domain in one step
     tr.x[0] = np.r_[(g.r_outer.max() - 50.0) * u, 3.0 * u]
+    tr.anchor(0, 0.0)  # the state a predict starts from
     sim.tracker.tracks = tr
     marked = np.log(np.array([0.01, 0.98, 0.01]))
     sim.logp[cell] = marked
@@ -250,6 +251,7 @@ def test_track_leaving_the_domain_takes_its_belief_along_and_puts_it_back_on_ret
     sim.k += 1
     kin = sim.propagate(sim.k * world.step_s)
     t.x[0] = np.r_[fixed_to_inertial(g.centroids[back][None], kin.theta)[0], 0.0, 0.0]
+    t.anchor(0, (sim.k - 1) * world.step_s)
     changed = sim.tracker.predict(kin, sim.logp, sim.k)
     t = sim.tracker.tracks
     assert t.holds[0] and t.cell[0] == back and changed.tolist() == [back]
@@ -287,6 +289,46 @@ def test_a_track_whose_estimate_escapes_is_lost_and_dropped():
     prior = log_belief(world.prior)
     for c in cells[:2]:
         assert c in changed.tolist() and np.allclose(sim.logp[c], prior[c])
+
+
+def test_a_coasting_track_is_predicted_from_its_last_update_in_one_transform():
+    """Thirty predicts without an update give what one unscented transform over the thirty
+    steps from the last update gives (tests/track/test_consistency.py: step-by-step refits grow
+    over-confident over a coast); an update re-anchors the track at its time."""
+    from ssa.track.ukf import ukf_predict
+
+    world, _ = _world(**{"tracking.enabled": True})
+    sim = Simulation(world)
+    sim.step()
+    cell = int(np.flatnonzero(world.grid.r_inner < 8000.0)[0])
+    tr = _fake_track(sim, 0, cell)
+    tr.P = tr.P_u = np.diag([100.0, 100.0, 1e-4, 1e-4])[None] + 0.0  # 10 km, 10 m/s: known in its cell
+    x_u, P_u = tr.x_u.copy(), tr.P_u.copy()
+    sim.tracker.tracks = tr
+    for _ in range(30):
+        kin = sim.propagate(sim.k * world.step_s)
+        sim.tracker.predict(kin, sim.logp, sim.k)
+        sim.k += 1
+    x30, P30 = ukf_predict(x_u, P_u, 30 * world.step_s, sim.tracker.ukf)
+    t = sim.tracker.tracks
+    assert t.status[0] == CONFIRMED and len(t) == 1
+    np.testing.assert_allclose(t.x, x30, rtol=1e-12)
+    np.testing.assert_allclose(t.P, P30, rtol=1e-9)
+    assert t.t_u[0] == 0.0 and np.array_equal(t.x_u, x_u)
+    # in a run: a track with a new hit at a step is anchored at that step's time with its state
+    world, _ = _world(**{"tracking.enabled": True})
+    sim = Simulation(world)
+    hits = {}
+    anchored = 0
+    for _ in range(120):
+        rec = sim.step(want_record=True)
+        t = sim.tracker.tracks
+        for j, i in enumerate(t.ids.tolist()):
+            if t.hits[j] > hits.get(i, 1):
+                assert t.t_u[j] == rec.t_s and np.array_equal(t.x_u[j], t.x[j]) and np.array_equal(t.P_u[j], t.P[j])
+                anchored += 1
+            hits[i] = int(t.hits[j])
+    assert anchored > 0
 
 
 def test_confirmation_waits_for_a_known_position():

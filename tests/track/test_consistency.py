@@ -101,3 +101,43 @@ def test_nees_and_nis_values():
     np.testing.assert_allclose(nis(nu, S, np.array([False, True])), [full, 1.0])
     with pytest.raises(ValueError, match="shape"):
         nees(np.zeros((1, 2)), np.zeros((1, 3, 3)), np.zeros((1, 2)))
+
+
+COAST_P0 = {"1 km": np.diag([1.0, 1.0, 1e-6, 1e-6]), "10 km": np.diag([100.0, 100.0, 1e-4, 1e-4])}
+COAST_STEPS = (60, 240, 720)  # 1 h, 4 h, 12 h of 60 s steps
+
+
+@pytest.mark.parametrize("p0", list(COAST_P0))
+@pytest.mark.parametrize("name", list(OBJECTS))
+def test_a_coast_predicted_in_one_transform_stays_realistic(name, p0):
+    """The covariance of a track that coasts for hours (out of every sensor's view) must still
+    describe its error: the tracker predicts a track from its last update in one unscented
+    transform over the whole time since (ssa.sim.tracking), not step by step.
+
+    200 Monte Carlo runs: truth from N(x0, P0), exact two-body motion (no process noise:
+    the filter's q = 1e-15 only), 4 range-bearing measurements 60 s apart from one ground
+    radar, then a coast. The mean NEES over the runs after 1, 4 and 12 h must lie within a
+    factor 1.5 of chi-square(4)'s mean, 4: one Gaussian fitted to the transformed sigma
+    points is not exact after hours of nonlinear motion (seen: 3.0-5.3), but refitting one
+    at every 60 s step, as the tracker did before, is off by factors of 8 to 170 (seen:
+    30-690 after 4-12 h: far more confident than its errors). Seeds fixed before the first run."""
+    n, dt, params = 200, 60.0, UKFParams(q=1e-15)
+    seed = np.random.SeedSequence([20261224, list(OBJECTS).index(name), list(COAST_P0).index(p0)])
+    rng = np.random.default_rng(seed)
+    radius, angle = OBJECTS[name]
+    x0, P0 = _circular(radius, angle), COAST_P0[p0]
+    truth = x0 + rng.standard_normal((n, 4)) @ np.linalg.cholesky(P0).T
+    x, P = np.tile(x0, (n, 1)), np.tile(P0, (n, 1, 1))
+    for k in range(1, 5):
+        r, v = propagate_states(truth[:, :2], truth[:, 2:], dt)
+        truth = np.concatenate([r, v], axis=1)
+        site = np.repeat(SITE.propagate(k * dt)[0], n, axis=0)
+        z = sample_measurements(truth[:, :2], site, RADAR.sigma_range_km, RADAR.sigma_bearing_rad, rng)
+        x, P = ukf_predict(x, P, dt, params)
+        res = ukf_update(x, P, z, site, RADAR.sigma_range_km, RADAR.sigma_bearing_rad, params)
+        x, P = res.x, res.P
+    for steps in COAST_STEPS:
+        r, v = propagate_states(truth[:, :2], truth[:, 2:], steps * dt)
+        x1, P1 = ukf_predict(x, P, steps * dt, params)
+        mean = nees(x1, P1, np.concatenate([r, v], axis=1)).mean()
+        assert 4.0 / 1.5 <= mean <= 4.0 * 1.5, f"{name}, P0 {p0}, after {steps * dt / 3600:g} h: mean NEES {mean:.2f}"
