@@ -59,19 +59,18 @@ CONFIGS = ("identity/unlimited", "tracking/unlimited", "tracking/2", "tracking/2
 TRACKED = ("tracking/unlimited", "tracking-keplerian/unlimited")
 #: (b) for each object fails on the identity map (strict xfail below, with the figure)
 EACH_XFAIL = pytest.mark.xfail(strict=True, reason=(
-    "measured (docs/studies/tracking, code b72ede7, the tracker of f57ddf9; these 20 seeds): 81.9 % [76.5, 87.4] of "
-    "the tracked off-GEO objects of a run keep custody >= 80 % of the time after their first track (LEO 75.5 %, MEO "
-    "94.7 %), and no run has all of them there; the mean over objects is 0.905 (test_b), but the issue asks it of "
-    "each object: on the "
-    "identity map a lost LEO track's object sits in cells decided empty, which no search look revisits "
-    "(docs/studies/tracking/README.md)"))
-#: (d) fails by the sign test since the escape rule (strict xfail below, with the figure)
+    "measured (docs/studies/tracking, code 345cc13, tracks predicted from their last update; these 20 seeds): "
+    "85.3 % [82.1, 88.5] of the tracked off-GEO objects of a run keep custody >= 80 % of the time after their "
+    "first track (LEO 81.2 %, MEO 94.2 %, HEO/GTO 80.6 %), and 1 run of 20 has all of them there; the mean over "
+    "objects is 0.918 (test_b), but the issue asks it of each object: on the identity map a lost LEO track's "
+    "object sits in cells decided empty, which no search look revisits (docs/studies/tracking/README.md)"))
+#: (d) fails by the sign test (strict xfail below, with the figure)
 D_XFAIL = pytest.mark.xfail(strict=True, reason=(
-    "measured (code b72ede7, the tracker of f57ddf9; these 20 seeds): risk-based allocation ends with 53.0 errors "
-    "against round-robin's 64.3, paired difference -11.25 (one-sided paired t p = 0.003), but fewer in 14 runs and "
-    "more in 6: one-sided sign test p = 0.058 (before the escape rule of f57ddf9: 53.3 against 64.2, 16 / 4, "
-    "p = 0.006). The escape rule changed which tentative tracks live and so every run's path; the sign test the "
-    "criterion names is not met at 5 %"))
+    "measured (code 345cc13, tracks predicted from their last update; these 20 seeds): risk-based allocation ends "
+    "with 53.8 errors against round-robin's 60.0, paired difference -6.25 [-17.35, 4.85] (one-sided paired t "
+    "p = 0.13), fewer in 11 runs and more in 9: one-sided sign test p = 0.41. Risk misses fewer objects and "
+    "searches more, and so makes more of the sequential rule's false alarms, which decide the sign (docs/tracking.md); "
+    "on earlier trackers 16 / 4 (c3dd264, p = 0.006) and 14 / 6 (f57ddf9, p = 0.058)"))
 _STUDY = Path(__file__).resolve().parents[2] / "docs" / "studies" / "tracking" / "study.py"
 
 
