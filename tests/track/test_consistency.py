@@ -118,9 +118,10 @@ def test_a_coast_predicted_in_one_transform_stays_realistic(name, p0):
     the filter's q = 1e-15 only), 4 range-bearing measurements 60 s apart from one ground
     radar, then a coast. The mean NEES over the runs after 1, 4 and 12 h must lie within a
     factor 1.5 of chi-square(4)'s mean, 4: one Gaussian fitted to the transformed sigma
-    points is not exact after hours of nonlinear motion (seen: 3.0-5.3), but refitting one
-    at every 60 s step, as the tracker did before, is off by factors of 8 to 170 (seen:
-    30-690 after 4-12 h: far more confident than its errors). Seeds fixed before the first run."""
+    points is not exact after hours of nonlinear motion (seen on these seeds: 3.2-4.9), but
+    refitting one at every 60 s step, as the tracker did before, is not even that (seen: up
+    to 46 after 4 h and 31-1,004 after 12 h: far more confident than its errors). Seeds
+    fixed before the first run."""
     n, dt, params = 200, 60.0, UKFParams(q=1e-15)
     seed = np.random.SeedSequence([20261224, list(OBJECTS).index(name), list(COAST_P0).index(p0)])
     rng = np.random.default_rng(seed)
