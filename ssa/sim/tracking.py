@@ -157,25 +157,14 @@ class Tracker:
             # unpredicted: a tentative track out of every sensor's view counts no misses, and one
             # had drifted to 1e19 km until its covariance broke the filter
             esc = escaped(t.x, t.P, self.r_max, self.ukf.mu)
-            # known: the position is known to within epsilon (by default half the predicted cell's
-            # smaller side: beyond it the track no longer knows its cell). A confirmed track that
-            # no longer knows it is lost; a tentative one, wide by construction, is lost by its
-            # misses only (or when it escapes)
-            t_now = k * self.world.step_s
-            # from the last update, in one transform: chained steps refit a Gaussian at each step and,
-            # over a coast of hours, end far more confident than the truth warrants (docs/tracking.md)
             if not esc.any():  # the usual case: every track is predicted, no copies
-                x, P = ukf_predict(t.x_u, t.P_u, t_now - t.t_u, self.ukf)
-                cell = self.world.grid.cell_of(inertial_to_fixed(x[:, :2], kin.theta))
-                known = self._knows_cell(P, cell)
+                x, P, cell, known = self._predicted(t, slice(None), k, kin)
             else:
                 go = np.flatnonzero(~esc)
                 x, P, cell = t.x.copy(), t.P.copy(), t.cell.copy()
                 known = np.zeros(len(t), dtype=bool)
                 if len(go):
-                    x[go], P[go] = ukf_predict(t.x_u[go], t.P_u[go], t_now - t.t_u[go], self.ukf)
-                    cell[go] = self.world.grid.cell_of(inertial_to_fixed(x[go, :2], kin.theta))
-                    known[go] = self._knows_cell(P[go], cell[go])
+                    x[go], P[go], cell[go], known[go] = self._predicted(t, go, k, kin)
             newly_lost = ((t.status == CONFIRMED) & ~known) | esc
             moved = ~newly_lost & (cell != t.cell) & (t.cell >= 0) & t.holds
             carried = moved & (cell >= 0)
@@ -211,6 +200,18 @@ class Tracker:
         logp[dep] = dep_logp
         self.filled = np.unique(filled)
         return np.unique(np.concatenate([vac, filled]))
+
+    def _predicted(self, t: TrackTable, rows, k: int, kin):
+        """(x, P, cell, known) of tracks ``rows`` of ``t`` predicted to step k: from their last
+        update, in one unscented transform (chained 60 s steps refit a Gaussian at each step and,
+        over a coast of hours, end far more confident than the truth warrants; docs/tracking.md).
+        known: the position is known to within epsilon (by default half the predicted cell's
+        smaller side: beyond it the track no longer knows its cell). A confirmed track that no
+        longer knows it is lost; a tentative one, wide by construction, is lost by its misses
+        only (or when it escapes)."""
+        x, P = ukf_predict(t.x_u[rows], t.P_u[rows], k * self.world.step_s - t.t_u[rows], self.ukf)
+        cell = self.world.grid.cell_of(inertial_to_fixed(x[:, :2], kin.theta))
+        return x, P, cell, self._knows_cell(P, cell)
 
     def _search_region(self, lost: TrackTable, kin) -> np.ndarray:
         """Flat rows (sensor * N + cell) of the cells a lost track's object may be in at t: the

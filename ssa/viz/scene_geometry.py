@@ -34,6 +34,17 @@ def _n_arc(sweep: np.ndarray, max_step_rad: float) -> int:
     return max(1, int(math.ceil(float(np.max(sweep, initial=0.0)) / max_step_rad - 1e-9)))
 
 
+def _arcs(r_inner, r_outer, theta_start, theta_end, max_step_rad: float):
+    """(r_inner (C,), r_outer (C,), unit vectors (C, n + 1, 2) along each cell's arc, n): every
+    arc split into n = ceil(widest sweep / max_step_rad) equal chords."""
+    ri, ro = np.asarray(r_inner, dtype=float).reshape(-1), np.asarray(r_outer, dtype=float).reshape(-1)
+    t0 = np.asarray(theta_start, dtype=float).reshape(-1)
+    w = _sweep(t0, np.asarray(theta_end, dtype=float).reshape(-1))
+    n = _n_arc(w, max_step_rad)
+    ang = t0[:, None] + w[:, None] * (np.arange(n + 1) / n)[None, :]  # (C, n + 1)
+    return ri, ro, np.stack([np.cos(ang), np.sin(ang)], axis=-1), n
+
+
 def cell_triangles(r_inner, r_outer, theta_start, theta_end, max_step_rad: float = math.radians(5.0)) -> np.ndarray:
     """Triangles (M, 3, 2) [km] filling the annular sectors of the given cells (fixed frame).
 
@@ -41,12 +52,7 @@ def cell_triangles(r_inner, r_outer, theta_start, theta_end, max_step_rad: float
     piece of the sector into two triangles, so M = 2 n C. The triangles tile the
     polygon with those chords exactly: its area is (r_out^2 - r_in^2) n sin(w / n) / 2.
     """
-    ri, ro = np.asarray(r_inner, dtype=float).reshape(-1), np.asarray(r_outer, dtype=float).reshape(-1)
-    t0 = np.asarray(theta_start, dtype=float).reshape(-1)
-    w = _sweep(t0, np.asarray(theta_end, dtype=float).reshape(-1))
-    n = _n_arc(w, max_step_rad)
-    ang = t0[:, None] + w[:, None] * (np.arange(n + 1) / n)[None, :]  # (C, n + 1)
-    u = np.stack([np.cos(ang), np.sin(ang)], axis=-1)  # (C, n + 1, 2)
+    ri, ro, u, n = _arcs(r_inner, r_outer, theta_start, theta_end, max_step_rad)
     inner, outer = ri[:, None, None] * u, ro[:, None, None] * u
     a, b = inner[:, :-1], inner[:, 1:]
     c, d = outer[:, :-1], outer[:, 1:]
@@ -56,12 +62,7 @@ def cell_triangles(r_inner, r_outer, theta_start, theta_end, max_step_rad: float
 
 def grid_segments(r_inner, r_outer, theta_start, theta_end, max_step_rad: float = math.radians(3.0)) -> np.ndarray:
     """Line segments (M, 2, 2) [km] outlining every cell once (shared edges deduplicated)."""
-    ri, ro = np.asarray(r_inner, dtype=float).reshape(-1), np.asarray(r_outer, dtype=float).reshape(-1)
-    t0 = np.asarray(theta_start, dtype=float).reshape(-1)
-    w = _sweep(t0, np.asarray(theta_end, dtype=float).reshape(-1))
-    n = _n_arc(w, max_step_rad)
-    ang = t0[:, None] + w[:, None] * (np.arange(n + 1) / n)[None, :]
-    u = np.stack([np.cos(ang), np.sin(ang)], axis=-1)
+    ri, ro, u, n = _arcs(r_inner, r_outer, theta_start, theta_end, max_step_rad)
     segs = []
     for r in (ri, ro):  # arcs
         p = r[:, None, None] * u
@@ -76,11 +77,6 @@ def grid_segments(r_inner, r_outer, theta_start, theta_end, max_step_rad: float 
     key = np.round(s.reshape(-1, 4), 3)
     _, keep = np.unique(key, axis=0, return_index=True)
     return s[np.sort(keep)]
-
-
-# ---------------------------------------------------------------------------------
-# Message building
-# ---------------------------------------------------------------------------------
 
 
 def ellipse_axes(P, k: float = 3.0) -> tuple[np.ndarray, np.ndarray]:
