@@ -180,8 +180,10 @@ def test_a_recording_without_sensors(tmp_path):
 
 
 (test_mutated_recordings_through_every_reader,
- test_mutated_recordings_through_every_reader_many) = mutation_tests(reader_commands, fast=20, many=1200)
-# 1,200 under -m slow (each run draws new mutants: no derandomize, so the runs add up). The
-# readers fuzz was 63 % of the slow suite's work, nearly all of it `report` drawing the
-# figures of the mutants every reader accepts; at 2,400 the CI run took 29 min 07 s of its
-# 30 and at 3,000 it went over
+ test_mutated_recordings_through_every_reader_many) = mutation_tests(reader_commands, fast=20, many=600)
+# 600 under -m slow (each run draws new mutants: no derandomize, so the runs add up; the
+# decoder all four readers share takes 3,000 more in tests/cli/test_cli_replay.py). Nearly
+# all of this fuzz's work is `report` drawing the figures of the mutants every reader
+# accepts (1.35 s of a mutant's 1.64 s): 1,200 were 1,470 s of the slow suite's 3,230 CPU
+# seconds, and with them the clean-clone CI run took 35 min of its 30 (3,000 went over at
+# first, then 2,400 and 1,200 as the suite grew)

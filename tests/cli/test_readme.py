@@ -42,7 +42,7 @@ def _outputs(command: str) -> list[str]:
 
 def test_readme_has_the_two_setup_commands_first():
     setup = _blocks("bash", "Set up")[0].strip().splitlines()
-    assert setup == ['python3 -m pip install -e ".[dev]" && ssa-sim run', "python3 -m pytest"]
+    assert setup == ['python3 -m pip install -e ".[dev]" && ssa-sim run', "python3 -m pytest -n auto"]
     assert README.index("## Set up") < README.index("## What it is")
 
 
