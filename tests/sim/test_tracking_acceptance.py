@@ -63,7 +63,9 @@ EACH_XFAIL = pytest.mark.xfail(strict=True, reason=(
     "85.3 % [82.1, 88.5] of the tracked off-GEO objects of a run keep custody >= 80 % of the time after their "
     "first track (LEO 81.2 %, MEO 94.2 %, HEO/GTO 80.6 %), and 1 run of 20 has all of them there; the mean over "
     "objects is 0.918 (test_b), but the issue asks it of each object: on the identity map a lost LEO track's "
-    "object sits in cells decided empty, which no search look revisits (docs/studies/tracking/README.md)"))
+    "object sits in cells decided empty, which no search look revisits: in 53 % of the steps out of custody the "
+    "object is in view of sensors that all decided its cell empty, in 37 % out of every sensor's view "
+    "(docs/studies/tracking/custody_gaps.md, README \"Where custody is lost\")"))
 #: (d) fails by the sign test (strict xfail below, with the figure)
 D_XFAIL = pytest.mark.xfail(strict=True, reason=(
     "measured (code 345cc13, tracks predicted from their last update; these 20 seeds): risk-based allocation ends "
