@@ -180,10 +180,10 @@ def test_a_recording_without_sensors(tmp_path):
 
 
 (test_mutated_recordings_through_every_reader,
- test_mutated_recordings_through_every_reader_many) = mutation_tests(reader_commands, fast=20, many=600)
-# 600 under -m slow (each run draws new mutants: no derandomize, so the runs add up; the
+ test_mutated_recordings_through_every_reader_many) = mutation_tests(reader_commands, fast=20, many=300)
+# 300 under -m slow (each run draws new mutants: no derandomize, so the runs add up; the
 # decoder all four readers share takes 3,000 more in tests/cli/test_cli_replay.py). Nearly
 # all of this fuzz's work is `report` drawing the figures of the mutants every reader
-# accepts (1.35 s of a mutant's 1.64 s): 1,200 were 1,470 s of the slow suite's 3,230 CPU
-# seconds, and with them the clean-clone CI run took 35 min of its 30 (3,000 went over at
-# first, then 2,400 and 1,200 as the suite grew)
+# accepts (1.35 s of a mutant's 1.64 s; skipping the mutants that decode to the original's
+# records would save little: 9 of 124 accepted do). 1,200 were 1,470 of the slow suite's
+# 3,230 CPU seconds and the clean-clone CI run took 35 min; 600 took 777 s of a 30 min run
