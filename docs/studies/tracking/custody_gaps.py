@@ -61,6 +61,7 @@ def gaps(item: tuple) -> tuple[collections.Counter, collections.Counter, collect
     losses by (regime, status before, how, owner), steps since the first track by regime)."""
     from study import run_scenario
 
+    from orbits.earth import inertial_to_fixed
     from ssa.core.outcomes import is_geo
     from ssa.sim.build import build_world
     from ssa.sim.loop import Simulation
@@ -94,8 +95,9 @@ def gaps(item: tuple) -> tuple[collections.Counter, collections.Counter, collect
                   "optical" if optical[tr.sensor[j]] else "radar")] += 1
         live = tr.status != LOST
         tracked[np.isin(ids, tr.object_id)] = True
-        kin = sim.propagate(rec.t_s)
-        fov = sim.fields_of_regard(kin.sensor_fixed)
+        # the step's positions, as its record carries them (inertial, km)
+        sensor_r, object_r = rec.sensor_r, rec.object_r
+        fov = sim.fields_of_regard(inertial_to_fixed(sensor_r, rec.earth_angle_rad))
         for i in off[tracked[off]]:
             since[reg[i]] += 1
             if rec.tracking.custody[i]:
@@ -107,7 +109,7 @@ def gaps(item: tuple) -> tuple[collections.Counter, collections.Counter, collect
             elif c < 0:
                 cause = "outside the domain"
             else:
-                sees = fov[:, c] & visible(kin.sensor_r, np.broadcast_to(kin.object_r[i], kin.sensor_r.shape),
+                sees = fov[:, c] & visible(sensor_r, np.broadcast_to(object_r[i], sensor_r.shape),
                                            s.max_range, s.max_half_angle, s.occulting_radius)
                 if not sees.any():
                     cause = "out of view"
@@ -158,7 +160,8 @@ def main() -> int:
         lost_all = sum(gap.values())
         for cause in GAP_CAUSES:
             n = [gap[(r, cause)] for r in regs]
-            out.append(f"| {cause} | " + " | ".join(str(v) for v in n) + f" | {sum(n)} ({sum(n) / max(lost_all, 1):.0%}) |")
+            share = sum(n) / max(lost_all, 1)
+            out.append(f"| {cause} | " + " | ".join(str(v) for v in n) + f" | {sum(n)} ({share:.0%}) |")
         n = [sum(gap[(r, c)] for c in GAP_CAUSES) for r in regs]
         out.append("| out of custody | " + " | ".join(f"{v} of {since[r]}" for v, r in zip(n, regs))
                    + f" | {sum(n)} of {sum(since.values())} |")
