@@ -71,6 +71,9 @@ class Tracking(ScenarioModel):
       seed's rule 6.3.3: one more measurement lowers the estimation risk now) or
       ``"orbit"`` (now, or one orbital period of the track's estimate ahead; a look that
       pays only ahead takes a look the budget leaves over).
+    - ``track_evidence``: a confirmed track bounds its sensor's belief that the track's
+      cell is empty by the probability that its object is outside the cell (true, the
+      default; false: the map hears of a track only through the occupancy it moves).
     """
 
     enabled: bool = False
@@ -85,6 +88,7 @@ class Tracking(ScenarioModel):
     velocity_sigma_frac: float = Field(0.5, gt=0.0, le=2.0)
     kappa: float = Field(1.0, ge=0.0)
     look_horizon: Literal["step", "orbit"] = "step"
+    track_evidence: bool = True
 
     @property
     def budget(self) -> int:

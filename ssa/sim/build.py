@@ -31,6 +31,7 @@ def _tracking(scenario) -> TrackingParams | None:
         process_noise=cfg.process_noise, gate_probability=cfg.gate_probability, confirm_hits=cfg.confirm_hits,
         miss_limit=cfg.miss_limit, epsilon_km=cfg.epsilon_km, lost_probability=cfg.lost_probability,
         velocity_sigma_frac=cfg.velocity_sigma_frac, kappa=cfg.kappa, look_horizon=cfg.look_horizon,
+        track_evidence=cfg.track_evidence,
         sigma_range=np.array([s.measurement_sigmas[0] for s in scenario.sensors]),
         sigma_bearing=np.array([s.measurement_sigmas[1] for s in scenario.sensors]),
     )

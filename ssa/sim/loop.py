@@ -225,6 +225,9 @@ class Simulation:
         if self.tracker is None:
             return None
         moved = self.tracker.predict(kin, self.logp, self.k)
+        held = self.tracker.hold(self.logp, kin)
+        if len(held):
+            moved = np.union1d(moved, held)
         if len(moved):
             self.H.reshape(-1)[moved] = entropy(self.logp[moved])
             self.verdict_valid.reshape(-1)[moved] = False
@@ -325,6 +328,11 @@ class Simulation:
         touched, n_fused = self.fuse(obs_cells, obs_values, links)
         if moved is not None and len(moved):
             touched = np.union1d(touched, moved)
+        if self.tracker is not None:  # what the observations said at tracked cells, bounded by the tracks
+            held = self.tracker.hold(self.logp, kin)
+            if len(held):
+                self.H.reshape(-1)[held] = entropy(self.logp[held])
+                touched = np.union1d(touched, held)
         J_after, touched = self.decide(touched, fov, predicted)
         tracking = None
         if self.tracker is not None:

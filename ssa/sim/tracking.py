@@ -27,7 +27,6 @@ All arrays are over tracks, measurements or looks; the only loops run over senso
 from __future__ import annotations
 
 import numpy as np
-from scipy.special import erfc
 from scipy.stats import chi2
 
 from orbits.earth import inertial_to_fixed, fixed_to_inertial
@@ -38,11 +37,12 @@ from ssa.track.association import candidate_pairs, gate_threshold, gnn, mahalano
 from ssa.track.iod import initial_state
 from ssa.track.looks import innovation_renyi_gain, objects_in_looks, visible
 from ssa.track.measurement import sample_measurements
+from ssa.track.occupancy import bound_empty, inner_distance, outside_cell_bound
 from ssa.track.records import SEARCH_LOOK, TRACK_LOOK, Measurements, TrackingStep
 from ssa.track.tracks import CONFIRMED, LOST, TENTATIVE, TrackTable, confirm, escaped
 from ssa.track.ukf import UKFParams, innovation, predict_measurement, ukf_predict, ukf_update
-from ssa.track.values import (categorical_renyi_gain, orbit_horizon, position_miss_probability, ternary_look_value,
-                              track_look_value)
+from ssa.track.values import (categorical_renyi_gain, miss_above, miss_bounds, orbit_horizon, scaled_covariance,
+                              ternary_look_value, track_look_value)
 
 #: chi-square(2) quantile of a 3-sigma (99.73 %) position ellipse: custody
 CUSTODY_D2 = float(chi2.ppf(0.9973, 2))
@@ -53,31 +53,6 @@ def _post_covariance(P: np.ndarray, S: np.ndarray, Pxz: np.ndarray) -> np.ndarra
     K = np.linalg.solve(S, np.swapaxes(Pxz, 1, 2))  # (T, 2, 4) = S^-1 Pxz^T
     out = P - Pxz @ K
     return 0.5 * (out + np.swapaxes(out, 1, 2))
-
-
-def _miss_bounds(P: np.ndarray, eps: float) -> tuple[np.ndarray, np.ndarray]:
-    """Lower and upper bounds (T,) on P(||e|| > eps), e ~ N(0, P[:, :2, :2]), from the
-    largest eigenvalue l of the position block: erfc(eps / sqrt(2 l)) <= m <= exp(-eps^2 / (2 l))
-    (one axis alone; both axes as wide as the widest). Where they settle a test, the exact
-    quadrature of ``position_miss_probability`` is not needed."""
-    a, b, d = P[:, 0, 0], P[:, 0, 1], P[:, 1, 1]
-    lam = np.maximum(0.5 * (a + d) + np.sqrt(0.25 * (a - d) ** 2 + b * b), 1e-300)
-    return erfc(eps / np.sqrt(2.0 * lam)), np.exp(-eps * eps / (2.0 * lam))
-
-
-def _miss_above(P: np.ndarray, eps: float, level: float) -> np.ndarray:
-    """(T,) bool: P(||e|| > eps) > level, exact where the bounds of :func:`_miss_bounds` do not decide."""
-    lo, hi = _miss_bounds(P, eps)
-    out = lo > level
-    open_ = (lo <= level) & (hi > level)
-    if open_.any():
-        out[open_] = position_miss_probability(P[open_][:, :2, :2], eps) > level
-    return out
-
-
-def _scaled(P: np.ndarray, eps: np.ndarray) -> np.ndarray:
-    """P / eps^2 (T, 4, 4): P(||e|| > eps) of e ~ N(0, P) is P(||e'|| > 1) of e' ~ N(0, P / eps^2)."""
-    return P / (eps * eps)[:, None, None]
 
 
 class Tracker:
@@ -123,7 +98,7 @@ class Tracker:
     def _knows_cell(self, P: np.ndarray, cells: np.ndarray) -> np.ndarray:
         """(T,) bool: the position of tracks with covariances ``P`` (T, 4, 4) predicted in
         ``cells`` is known to within its tolerance: P(error > epsilon) <= ``lost_probability``."""
-        return ~_miss_above(_scaled(P, self._eps(cells)), 1.0, self.p.lost_probability)
+        return ~miss_above(scaled_covariance(P, self._eps(cells)), 1.0, self.p.lost_probability)
 
     # -- stage 3c ---------------------------------------------------------------------
 
@@ -226,6 +201,32 @@ class Tracker:
         rows = lost.sensor[:, None] * self.N + cells
         return np.unique(rows[cells >= 0])
 
+    def hold(self, logp: np.ndarray, kin) -> np.ndarray:
+        """Bound, in place, every sensor's belief that a cell its confirmed tracks hold is
+        empty: P(empty) <= P(the track's object is outside the cell), bounded from the
+        track's estimate and covariance (``ssa.track.occupancy``); several tracks of a sensor
+        in one cell give the tightest bound. Returns the changed flat rows. Nothing without
+        ``track_evidence``."""
+        t, N = self.tracks, self.N
+        none = np.empty(0, np.int64)
+        if not self.p.track_evidence or not len(t):
+            return none
+        sel = np.flatnonzero((t.status == CONFIRMED) & t.holds & (t.cell >= 0))
+        if not len(sel):
+            return none
+        g, c = self.world.grid, t.cell[sel]
+        xf = inertial_to_fixed(t.x[sel, :2], kin.theta)
+        d = inner_distance(np.hypot(xf[:, 0], xf[:, 1]), np.arctan2(xf[:, 1], xf[:, 0]), g.r_inner[c], g.r_outer[c],
+                           g.theta_start[c], g.theta_end[c], g.n_sectors)
+        cap = outside_cell_bound(d, t.P[sel][:, :2, :2])
+        rows, inv = np.unique(t.sensor[sel] * N + c, return_inverse=True)
+        tight = np.ones(len(rows))
+        np.minimum.at(tight, inv, cap)
+        new = bound_empty(logp[rows], tight)
+        changed = np.any(new != logp[rows], axis=1)
+        logp[rows[changed]] = new[changed]
+        return rows[changed]
+
     # -- stage 5b ---------------------------------------------------------------------
 
     def _track_candidates(self, kin):
@@ -250,10 +251,10 @@ class Tracker:
         probability is negligible (upper bound below 1e-12 beyond the cost) gets -inf
         without the exact quadrature."""
         v = np.full(len(eps), -np.inf)
-        _, upper = _miss_bounds(_scaled(P, eps), 1.0)
+        _, upper = miss_bounds(scaled_covariance(P, eps), 1.0)
         w = np.flatnonzero(upper - self.p.kappa * c_obs > 1e-12)
         if len(w):
-            v[w] = track_look_value(_scaled(P[w], eps[w]), _scaled(P_post[w], eps[w]), 1.0, c_e=(1.0, 1.0),
+            v[w] = track_look_value(scaled_covariance(P[w], eps[w]), scaled_covariance(P_post[w], eps[w]), 1.0, c_e=(1.0, 1.0),
                                     kappa=self.p.kappa, c_obs=c_obs[w])
         return v
 

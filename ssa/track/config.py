@@ -33,6 +33,7 @@ class TrackingParams:
     velocity_sigma_frac: float = 0.5
     kappa: float = 1.0
     look_horizon: str = "step"  # "step" | "orbit": when a track look is worth taking (docs/tracking.md)
+    track_evidence: bool = True  # a confirmed track bounds its cell's P(empty) (docs/tracking.md)
     sigma_range: np.ndarray | None = None  # (S,) km
     sigma_bearing: np.ndarray | None = None  # (S,) rad
 

@@ -26,8 +26,8 @@ from orbits.constants import MU_EARTH, SIDEREAL_DAY
 from orbits.elements import inverse_semi_major_axis
 from ssa.core.checks import check_scalar
 
-__all__ = ["categorical_renyi_gain", "orbit_horizon", "position_miss_probability", "ternary_look_value",
-           "track_look_value"]
+__all__ = ["categorical_renyi_gain", "miss_above", "miss_bounds", "orbit_horizon", "position_miss_probability",
+           "scaled_covariance", "ternary_look_value", "track_look_value"]
 
 # Gauss-Legendre rule of position_miss_probability: GL_NODES nodes per panel; panel
 # breakpoints where the erfc argument crosses ERFC_BREAKS and where the Gaussian
@@ -240,3 +240,28 @@ def ternary_look_value(logp, likelihood, cost, c_obs) -> np.ndarray:
         risk_dy = np.einsum("dx,cx,xy->cdy", cst, p, L)
         r1 = risk_dy.min(axis=1).sum(axis=1) + c
     return r0 - r1
+
+
+def miss_bounds(P: np.ndarray, eps: float) -> tuple[np.ndarray, np.ndarray]:
+    """Lower and upper bounds (T,) on P(||e|| > eps), e ~ N(0, P[:, :2, :2]), from the
+    largest eigenvalue l of the position block: erfc(eps / sqrt(2 l)) <= m <= exp(-eps^2 / (2 l))
+    (one axis alone; both axes as wide as the widest). Where they settle a test, the exact
+    quadrature of :func:`position_miss_probability` is not needed."""
+    a, b, d = P[:, 0, 0], P[:, 0, 1], P[:, 1, 1]
+    lam = np.maximum(0.5 * (a + d) + np.sqrt(0.25 * (a - d) ** 2 + b * b), 1e-300)
+    return erfc(eps / np.sqrt(2.0 * lam)), np.exp(-eps * eps / (2.0 * lam))
+
+
+def miss_above(P: np.ndarray, eps: float, level: float) -> np.ndarray:
+    """(T,) bool: P(||e|| > eps) > level, exact where the bounds of :func:`miss_bounds` do not decide."""
+    lo, hi = miss_bounds(P, eps)
+    out = lo > level
+    open_ = (lo <= level) & (hi > level)
+    if open_.any():
+        out[open_] = position_miss_probability(P[open_][:, :2, :2], eps) > level
+    return out
+
+
+def scaled_covariance(P: np.ndarray, eps: np.ndarray) -> np.ndarray:
+    """P / eps^2 (T, 4, 4): P(||e|| > eps) of e ~ N(0, P) is P(||e'|| > 1) of e' ~ N(0, P / eps^2)."""
+    return P / (eps * eps)[:, None, None]

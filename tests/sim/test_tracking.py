@@ -17,7 +17,7 @@ from ssa.scenario import load_scenario, scenario_with
 from ssa.sim.build import build_world
 from ssa.sim.loop import Simulation, simulate
 from orbits.earth import fixed_to_inertial
-from ssa.sim.tracking import _miss_above, _scaled
+from ssa.track.values import miss_above, scaled_covariance
 from ssa.track.tracks import CONFIRMED, LOST, TENTATIVE, TrackTable, confirm
 
 TWO_HOURS = {"simulation.duration_s": 7200.0}
@@ -352,7 +352,7 @@ def test_confirmation_waits_for_a_known_position():
         new = was_tentative & (t.status == CONFIRMED)
         if new.any():
             eps = sim.tracker._eps(t.cell[new])
-            assert not _miss_above(_scaled(t.P[new], eps), 1.0, world.tracking.lost_probability).any()
+            assert not miss_above(scaled_covariance(t.P[new], eps), 1.0, world.tracking.lost_probability).any()
             seen += int(new.sum())
     assert seen > 0
 
@@ -401,3 +401,51 @@ def test_docs_tracking_topics_example_runs(tracked, tmp_path, monkeypatch):
     ns: dict = {}
     exec(compile(example, "recording.md:tracks", "exec"), ns)
     assert ns["state"].shape[1:] == (4,) and ns["cov"].shape[1:] == (4, 4)
+
+
+def _empty_at_sure_tracks(world, steps: int) -> tuple[int, int]:
+    """Run ``steps`` steps; after every decision stage count the (sensor, cell) pairs that a
+    confirmed track of the sensor holds and puts its object in beyond doubt (all of 2,000
+    draws from the track's position Gaussian fall in the cell, by the grid's lookup; the
+    first 40 such tracks a step), and of those the ones decided empty: (sure, empty)."""
+    from orbits.constants import OMEGA_EARTH
+    from orbits.earth import inertial_to_fixed
+
+    sim = Simulation(world)
+    rng = np.random.default_rng(5)
+    counts = [0, 0]
+    decide = sim.decide
+
+    def checked(*a, **k):
+        out = decide(*a, **k)
+        t = sim.tracker.tracks
+        sel = np.flatnonzero((t.status == CONFIRMED) & t.holds & (t.cell >= 0))
+        if len(sel):
+            theta = world.theta0 + OMEGA_EARTH * sim.k * world.step_s
+            for i in sel[:40]:
+                draw = rng.multivariate_normal(t.x[i, :2], t.P[i, :2, :2], 2000)
+                if np.all(world.grid.cell_of(inertial_to_fixed(draw, theta)) == t.cell[i]):
+                    counts[0] += 1
+                    s, c = int(t.sensor[i]), int(t.cell[i])
+                    counts[1] += bool(sim.decided[s, c] and sim.decision[s, c] == 0)
+        return out
+
+    sim.decide = checked
+    for _ in range(steps):
+        sim.step()
+    return counts[0], counts[1]
+
+
+def test_no_cell_is_decided_empty_where_a_confirmed_track_of_its_sensor_surely_is():
+    """With ``track_evidence`` (the default) a sensor does not decide empty a cell that its
+    confirmed track puts its object in beyond doubt; without it, on a map whose transition
+    reopens every cell (keplerian-advection), it does (the control: the test can fail; over 3 h
+    of leo-meo-mix, 313 of 6,476 such cells, and 0 of 6,057 with the evidence)."""
+    over = {"tracking.enabled": True, "belief.transition": "keplerian-advection", **TWO_HOURS}
+    w_on, _ = build_world(scenario_with(load_scenario("leo-meo-mix"), over))
+    w_off, _ = build_world(scenario_with(load_scenario("leo-meo-mix"), {**over, "tracking.track_evidence": False}))
+    sure_on, empty_on = _empty_at_sure_tracks(w_on, w_on.n_steps)
+    sure_off, empty_off = _empty_at_sure_tracks(w_off, w_off.n_steps)
+    assert sure_on > 1000 and sure_off > 1000
+    assert empty_on == 0, f"{empty_on} of {sure_on} sure track cells decided empty"
+    assert empty_off > 0, f"control: none of {sure_off} sure track cells decided empty without the evidence"
