@@ -27,7 +27,9 @@ as diverged; one test asserts that none does, and (a)-(d) are evaluated over the
 which the configurations they compare all finished (paired).
 
 A criterion that the tracker does not meet is marked ``xfail(strict=True)`` with the
-measured figure: the test states the target, not what the code happens to do.
+measured figure: the test states the target, not what the code happens to do. (d) was a
+strict xfail until 8f65cf8 (11 runs fewer, 9 more on 345cc13); it passes since confirmed
+tracks bound their cells' P(empty) (15 / 5, p = 0.021; docs/studies/tracking/README.md).
 (a)-(c) are asked of tracking on the seed's identity map and of tracking on a map that
 predicts with the Keplerian-advection transition (``TRACKED``; the second was added after
 the study had measured it, on the same seeds, with the same criteria unchanged).
@@ -59,20 +61,13 @@ CONFIGS = ("identity/unlimited", "tracking/unlimited", "tracking/2", "tracking/2
 TRACKED = ("tracking/unlimited", "tracking-keplerian/unlimited")
 #: (b) for each object fails on the identity map (strict xfail below, with the figure)
 EACH_XFAIL = pytest.mark.xfail(strict=True, reason=(
-    "measured (docs/studies/tracking, code 345cc13, tracks predicted from their last update; these 20 seeds): "
-    "85.3 % [82.1, 88.5] of the tracked off-GEO objects of a run keep custody >= 80 % of the time after their "
-    "first track (LEO 81.2 %, MEO 94.2 %, HEO/GTO 80.6 %), and 1 run of 20 has all of them there; the mean over "
+    "measured (docs/studies/tracking, code 8f65cf8, confirmed tracks bound their cells' P(empty); these 20 seeds): "
+    "85.0 % [80.9, 89.0] of the tracked off-GEO objects of a run keep custody >= 80 % of the time after their "
+    "first track (LEO 80.0 %, MEO 95.1 %, HEO/GTO 83.3 %), and no run has all of them there; the mean over "
     "objects is 0.918 (test_b), but the issue asks it of each object: on the identity map a lost LEO track's "
     "object sits in cells decided empty, which no search look revisits: in 53 % of the steps out of custody the "
     "object is in view of sensors that all decided its cell empty, in 37 % out of every sensor's view "
-    "(docs/studies/tracking/custody_gaps.md, README \"Where custody is lost\")"))
-#: (d) fails by the sign test (strict xfail below, with the figure)
-D_XFAIL = pytest.mark.xfail(strict=True, reason=(
-    "measured (code 345cc13, tracks predicted from their last update; these 20 seeds): risk-based allocation ends "
-    "with 53.8 errors against round-robin's 60.0, paired difference -6.25 [-17.35, 4.85] (one-sided paired t "
-    "p = 0.13), fewer in 11 runs and more in 9: one-sided sign test p = 0.41. Risk misses fewer objects and "
-    "searches more, and so makes more of the sequential rule's false alarms, which decide the sign (docs/tracking.md); "
-    "on earlier trackers 16 / 4 (c3dd264, p = 0.006) and 14 / 6 (f57ddf9, p = 0.058)"))
+    "(the tracker before the bound, e8e7226: docs/studies/tracking/custody_gaps.md, README \"Where custody is lost\")"))
 _STUDY = Path(__file__).resolve().parents[2] / "docs" / "studies" / "tracking" / "study.py"
 
 
@@ -151,7 +146,6 @@ def test_c_tracking_does_not_raise_geo_errors(study, runs, config):
     assert p_more >= 0.05 or diff <= 0, f"tracking above identity: p = {p_more:.3g}"
 
 
-@D_XFAIL
 def test_d_risk_allocation_beats_round_robin_at_two_looks_per_step(study, runs):
     risk, robin = study.finite_pairs(runs["tracking/2"]["errors"], runs["tracking/2/round-robin"]["errors"])
     assert len(risk) >= RUNS // 2
