@@ -14,10 +14,10 @@ def run_kernel(kernel, n_work: int, *args) -> None:
     Launching the thread pool costs tens of microseconds, and milliseconds when another
     process holds the other core; below ``PARALLEL_MIN`` one thread is faster.
     """
-    if n_work >= PARALLEL_MIN:
+    prev = numba.get_num_threads()
+    if n_work >= PARALLEL_MIN or prev == 1:  # already one thread (a study worker): no switch
         kernel(*args)
         return
-    prev = numba.get_num_threads()
     numba.set_num_threads(1)
     try:
         kernel(*args)

@@ -380,6 +380,8 @@ PARALLEL_MIN_OBS = 1 << 20
 def single_threaded(kernel, *args):
     """Call a numba ``parallel=True`` kernel on the calling thread only."""
     prev = numba.get_num_threads()
+    if prev == 1:
+        return kernel(*args)
     numba.set_num_threads(1)
     try:
         return kernel(*args)

@@ -329,7 +329,7 @@ class Simulation:
         if moved is not None and len(moved):
             touched = np.union1d(touched, moved)
         if self.tracker is not None:  # what the observations said at tracked cells, bounded by the tracks
-            held = self.tracker.hold(self.logp, kin)
+            held = self.tracker.hold(self.logp, kin, only=touched)
             if len(held):
                 self.H.reshape(-1)[held] = entropy(self.logp[held])
                 touched = np.union1d(touched, held)

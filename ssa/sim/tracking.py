@@ -41,18 +41,11 @@ from ssa.track.occupancy import bound_empty, inner_distance, outside_cell_bound
 from ssa.track.records import SEARCH_LOOK, TRACK_LOOK, Measurements, TrackingStep
 from ssa.track.tracks import CONFIRMED, LOST, TENTATIVE, TrackTable, confirm, escaped
 from ssa.track.ukf import UKFParams, innovation, predict_measurement, ukf_predict, ukf_update
-from ssa.track.values import (categorical_renyi_gain, miss_above, miss_bounds, orbit_horizon, scaled_covariance,
-                              ternary_look_value, track_look_value)
+from ssa.track.values import (categorical_renyi_gain, miss_above, miss_bounds, orbit_horizon, post_covariance,
+                              scaled_covariance, ternary_look_value, track_look_value)
 
 #: chi-square(2) quantile of a 3-sigma (99.73 %) position ellipse: custody
 CUSTODY_D2 = float(chi2.ppf(0.9973, 2))
-
-
-def _post_covariance(P: np.ndarray, S: np.ndarray, Pxz: np.ndarray) -> np.ndarray:
-    """P - Pxz S^-1 Pxz^T (T, 4, 4): the covariance after one more measurement (no data needed)."""
-    K = np.linalg.solve(S, np.swapaxes(Pxz, 1, 2))  # (T, 2, 4) = S^-1 Pxz^T
-    out = P - Pxz @ K
-    return 0.5 * (out + np.swapaxes(out, 1, 2))
 
 
 class Tracker:
@@ -90,6 +83,8 @@ class Tracker:
         self._obj_order, self._obj_sorted = order, np.asarray(world.object_ids)[order]
         self._looked = np.zeros(0, dtype=bool)  # (T,) tracks looked at by their own sensor this step
         self.filled = np.empty(0, np.int64)  # flat rows a track's belief was moved into this step
+        self._mask = np.zeros(self.S * self.N, dtype=bool)  # scratch of _member
+        self._bounds = (np.empty(0, np.int64), np.empty(0))  # this step's (rows, bounds) of hold
 
     def _eps(self, cells: np.ndarray) -> np.ndarray:
         """Position tolerance [km] (T,) of tracks predicted in ``cells`` (-1: outside the domain)."""
@@ -160,14 +155,13 @@ class Tracker:
         occupied = t.sensor[live] * N + t.cell[live]
         filled = np.concatenate([dst, dep])
         vac = np.unique(np.concatenate(vac_candidates))
-        vac = vac[~np.isin(vac, occupied) | np.isin(vac, src)]
-        vac = vac[~np.isin(vac, filled)]
+        vac = vac[(~self._member(vac, occupied) | self._member(vac, src)) & ~self._member(vac, filled)]
         # cells the lost objects may be in, believed empty: back to the prior, to be searched again
         if len(reopen):
             keep = (probabilities(logp[reopen])[:, 0] > 0.5) & np.any(logp[reopen] != self.prior_logp[reopen % N],
                                                                        axis=1)
             reopen = reopen[keep]
-        reopen = reopen[~np.isin(reopen, filled) & ~np.isin(reopen, occupied)]
+        reopen = reopen[~self._member(reopen, filled) & ~self._member(reopen, occupied)]
         vac = np.union1d(vac, reopen)
         carried_logp = logp[src].copy()
         logp[vac] = self.prior_logp[vac % N]
@@ -201,27 +195,46 @@ class Tracker:
         rows = lost.sensor[:, None] * self.N + cells
         return np.unique(rows[cells >= 0])
 
-    def hold(self, logp: np.ndarray, kin) -> np.ndarray:
-        """Bound, in place, every sensor's belief that a cell its confirmed tracks hold is
-        empty: P(empty) <= P(the track's object is outside the cell), bounded from the
-        track's estimate and covariance (``ssa.track.occupancy``); several tracks of a sensor
-        in one cell give the tightest bound. Returns the changed flat rows. Nothing without
-        ``track_evidence``."""
+    def _member(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """``np.isin(a, b)`` for flat rows in [0, S*N), through a scratch mask (no sort)."""
+        m = self._mask
+        m[b] = True
+        out = m[a]
+        m[b] = False
+        return out
+
+    def _cell_bounds(self, kin) -> tuple[np.ndarray, np.ndarray]:
+        """(flat rows (R,), bounds (R,)) of the cells the confirmed tracks hold: P(the track's
+        object is outside the cell) bounded from its estimate and covariance
+        (``ssa.track.occupancy``); several tracks of a sensor in one cell give the tightest."""
         t, N = self.tracks, self.N
-        none = np.empty(0, np.int64)
-        if not self.p.track_evidence or not len(t):
-            return none
-        sel = np.flatnonzero((t.status == CONFIRMED) & t.holds & (t.cell >= 0))
+        sel = np.flatnonzero((t.status == CONFIRMED) & t.holds & (t.cell >= 0)) if self.p.track_evidence and len(t) \
+            else np.empty(0, np.int64)
         if not len(sel):
-            return none
+            return np.empty(0, np.int64), np.empty(0)
         g, c = self.world.grid, t.cell[sel]
         xf = inertial_to_fixed(t.x[sel, :2], kin.theta)
         d = inner_distance(np.hypot(xf[:, 0], xf[:, 1]), np.arctan2(xf[:, 1], xf[:, 0]), g.r_inner[c], g.r_outer[c],
                            g.theta_start[c], g.theta_end[c], g.n_sectors)
-        cap = outside_cell_bound(d, t.P[sel][:, :2, :2])
         rows, inv = np.unique(t.sensor[sel] * N + c, return_inverse=True)
         tight = np.ones(len(rows))
-        np.minimum.at(tight, inv, cap)
+        np.minimum.at(tight, inv, outside_cell_bound(d, t.P[sel][:, :2, :2]))
+        return rows, tight
+
+    def hold(self, logp: np.ndarray, kin, only: np.ndarray | None = None) -> np.ndarray:
+        """Bound, in place, every sensor's P(empty) of the cells its confirmed tracks hold by
+        :meth:`_cell_bounds` (nothing without ``track_evidence``); returns the changed flat
+        rows. With ``only`` (flat rows): this step's bounds again, on those rows alone (the
+        tracks have not changed since the first call, and a row nothing touched since is
+        still within its bound)."""
+        if only is None:
+            self._bounds = self._cell_bounds(kin)
+        rows, tight = self._bounds
+        if only is not None and len(rows):
+            keep = self._member(rows, only)
+            rows, tight = rows[keep], tight[keep]
+        if not len(rows):
+            return np.empty(0, np.int64)
         new = bound_empty(logp[rows], tight)
         changed = np.any(new != logp[rows], axis=1)
         logp[rows[changed]] = new[changed]
@@ -242,7 +255,7 @@ class Tracker:
             return idx, np.empty((0, 4, 4)), np.empty(0)
         si = own[idx]
         _, S, Pxz = predict_measurement(t.x[idx], t.P[idx], kin.sensor_r[si], self.sr[si], self.sb[si], self.ukf)
-        return idx, _post_covariance(t.P[idx], S, Pxz), innovation_renyi_gain(S, self.sr[si], self.sb[si])
+        return idx, post_covariance(t.P[idx], S, Pxz), innovation_renyi_gain(S, self.sr[si], self.sb[si])
 
     def _look_values(self, P: np.ndarray, P_post: np.ndarray, eps: np.ndarray, c_obs: np.ndarray) -> np.ndarray:
         """r0 - r1 (C,) of one more measurement of tracks with covariance P (C, 4, 4), P_post

@@ -132,10 +132,10 @@ def process_noise(dt, q: float) -> np.ndarray:
 def _threads(n_work):
     """One numba thread for the block when ``n_work`` < ``PARALLEL_MIN`` (also for the
     propagation kernels of ``orbits.twobody`` called inside it)."""
-    if n_work >= PARALLEL_MIN:
+    prev = numba.get_num_threads()
+    if n_work >= PARALLEL_MIN or prev == 1:
         yield
         return
-    prev = numba.get_num_threads()
     numba.set_num_threads(1)
     try:
         yield

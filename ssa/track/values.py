@@ -27,7 +27,7 @@ from orbits.elements import inverse_semi_major_axis
 from ssa.core.checks import check_scalar
 
 __all__ = ["categorical_renyi_gain", "miss_above", "miss_bounds", "orbit_horizon", "position_miss_probability",
-           "scaled_covariance", "ternary_look_value", "track_look_value"]
+           "post_covariance", "scaled_covariance", "ternary_look_value", "track_look_value"]
 
 # Gauss-Legendre rule of position_miss_probability: GL_NODES nodes per panel; panel
 # breakpoints where the erfc argument crosses ERFC_BREAKS and where the Gaussian
@@ -265,3 +265,10 @@ def miss_above(P: np.ndarray, eps: float, level: float) -> np.ndarray:
 def scaled_covariance(P: np.ndarray, eps: np.ndarray) -> np.ndarray:
     """P / eps^2 (T, 4, 4): P(||e|| > eps) of e ~ N(0, P) is P(||e'|| > 1) of e' ~ N(0, P / eps^2)."""
     return P / (eps * eps)[:, None, None]
+
+
+def post_covariance(P: np.ndarray, S: np.ndarray, Pxz: np.ndarray) -> np.ndarray:
+    """P - Pxz S^-1 Pxz^T (T, 4, 4): the covariance after one more measurement (no data needed)."""
+    K = np.linalg.solve(S, np.swapaxes(Pxz, 1, 2))  # (T, 2, 4) = S^-1 Pxz^T
+    out = P - Pxz @ K
+    return 0.5 * (out + np.swapaxes(out, 1, 2))
