@@ -10,6 +10,8 @@ Per step, in the loop's order:
   leaves the prior behind; a confirmed track whose P(position error > epsilon) exceeds
   ``lost_probability`` is lost (epsilon: ``epsilon_km``, or by default half the smaller
   side of the track's predicted cell: beyond it the track no longer knows its cell).
+- :meth:`Tracker.hold` (after the moves; again before the decisions): a confirmed track
+  bounds its cell's P(empty) by P(its object is outside the cell) (``track_evidence``).
 - :meth:`Tracker.allocate` (after the policy's choice): the candidates are the cells the
   policy wants to look at and the tracks in view whose next measurement lowers their
   estimation risk (r1 < r0, seed 6.3.3); within each sensor's budget the largest risk
