@@ -11,7 +11,7 @@ from __future__ import annotations
 import numpy as np
 
 from ._kernels import fix_states, propagate_one, propagate_times
-from ._parallel import run_kernel
+from .parallel import run_kernel
 
 
 def pack(M0, n, a, e, beta, vc, cw, sw) -> np.ndarray:

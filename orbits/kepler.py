@@ -28,7 +28,7 @@ import numpy as np
 
 from ._kernels import CHECK_TOL, TWO_PI_HI, TWO_PI_LO, fix_kernel, solve_kernel
 from ._kernels import SMALL_E as _SMALL_E
-from ._parallel import run_kernel
+from .parallel import run_kernel
 from ._units import strip
 
 __all__ = ["solve_kepler", "solve_kepler_reference", "kepler_residual", "CHECK_TOL"]

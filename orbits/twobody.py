@@ -29,7 +29,7 @@ import math
 import numba
 import numpy as np
 
-from ._parallel import run_kernel
+from .parallel import run_kernel
 from .constants import MU_EARTH
 
 __all__ = ["CHECK_TOL", "propagate_components", "propagate_states", "stumpff"]

@@ -19,6 +19,8 @@ import numba
 import numpy as np
 from numba import njit, prange
 
+from orbits.parallel import one_thread
+
 # Below this ratio of observations to cells, sorting the touched cells beats a
 # full-map marker scan.
 _SERIAL_RATIO = 1.0 / 8.0
@@ -379,14 +381,8 @@ PARALLEL_MIN_OBS = 1 << 20
 
 def single_threaded(kernel, *args):
     """Call a numba ``parallel=True`` kernel on the calling thread only."""
-    prev = numba.get_num_threads()
-    if prev == 1:
+    with one_thread():
         return kernel(*args)
-    numba.set_num_threads(1)
-    try:
-        return kernel(*args)
-    finally:
-        numba.set_num_threads(prev)
 
 
 def fused_update(logp, cells, values, ll, sensor):

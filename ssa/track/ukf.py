@@ -35,6 +35,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
+from orbits.parallel import one_thread
 from orbits.constants import MU_EARTH
 from orbits.twobody import propagate_components
 
@@ -132,15 +133,11 @@ def process_noise(dt, q: float) -> np.ndarray:
 def _threads(n_work):
     """One numba thread for the block when ``n_work`` < ``PARALLEL_MIN`` (also for the
     propagation kernels of ``orbits.twobody`` called inside it)."""
-    prev = numba.get_num_threads()
-    if n_work >= PARALLEL_MIN or prev == 1:
+    if n_work >= PARALLEL_MIN:
         yield
         return
-    numba.set_num_threads(1)
-    try:
+    with one_thread():
         yield
-    finally:
-        numba.set_num_threads(prev)
 
 
 def _run(kernel, n_work, *args):
