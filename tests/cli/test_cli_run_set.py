@@ -14,6 +14,7 @@ from cli.main import main
     ("tracking.looks_per_step=0", ["tracking.looks_per_step", ">= 1"]),
     ("tracking.allocation=greedy", ["tracking.allocation"]),
     ("tracking.look_horizon='week'", ["tracking.look_horizon", "step", "orbit"]),
+    ("tracking.track_evidence='maybe'", ["tracking.track_evidence", "true or false"]),
     ("sensors[0].measurement.range_sigma_km=-1.0", ["sensors", "range_sigma_km"]),
     ("sensors[0].measurement.range_sigma_km=nan", ["range_sigma_km", "> 0"]),
     ("tracking.enabled", ["--set", "PATH=VALUE"]),
