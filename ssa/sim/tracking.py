@@ -29,26 +29,22 @@ All arrays are over tracks, measurements or looks; the only loops run over senso
 from __future__ import annotations
 
 import numpy as np
-from scipy.stats import chi2
 
 from orbits.earth import inertial_to_fixed, fixed_to_inertial
 from ssa.core.belief import log_belief, probabilities
 from ssa.core.seeds import measurement_rng
 from ssa.track.allocation import allocate
 from ssa.track.association import candidate_pairs, gate_threshold, gnn, mahalanobis2
+from ssa.track.consistency import track_errors
 from ssa.track.iod import initial_state
 from ssa.track.looks import innovation_renyi_gain, objects_in_looks, visible
-from ssa.track.measurement import sample_measurements
-from ssa.track.occupancy import bound_empty, inner_distance, outside_cell_bound
+from ssa.track.measurement import measurement_positions, sample_measurements
+from ssa.track.occupancy import bound_empty, inner_distance, outside_cell_bound, search_region
 from ssa.track.records import SEARCH_LOOK, TRACK_LOOK, Measurements, TrackingStep
 from ssa.track.tracks import CONFIRMED, LOST, TENTATIVE, TrackTable, confirm, escaped
 from ssa.track.ukf import UKFParams, innovation, predict_measurement, ukf_predict, ukf_update
 from ssa.track.values import (categorical_renyi_gain, miss_above, miss_bounds, orbit_horizon, post_covariance,
                               scaled_covariance, ternary_look_value, track_look_value)
-
-#: chi-square(2) quantile of a 3-sigma (99.73 %) position ellipse: custody
-CUSTODY_D2 = float(chi2.ppf(0.9973, 2))
-
 
 class Tracker:
     """The track table of a run and the stages that change it; see the module doc."""
@@ -120,7 +116,8 @@ class Tracker:
             held = lost & (t.cell >= 0) & t.holds
             vac_candidates.append(t.sensor[held] * N + t.cell[held])
             if held.any() and k > 0:  # a track that knew its cell reopens where its object may be
-                reopen = self._search_region(t.select(held), kin)
+                reopen = search_region(t.x[held], t.P[held], t.sensor[held], self.world.grid, N, kin.theta,
+                                       self.world.step_s, self.ukf)
             t = t.select(~lost)
         src = dst = dep = np.empty(0, np.int64)
         dep_logp = np.empty((0, logp.shape[1]))
@@ -183,19 +180,6 @@ class Tracker:
         x, P = ukf_predict(t.x_u[rows], t.P_u[rows], k * self.world.step_s - t.t_u[rows], self.ukf)
         cell = self.world.grid.cell_of(inertial_to_fixed(x[:, :2], kin.theta))
         return x, P, cell, self._knows_cell(P, cell)
-
-    def _search_region(self, lost: TrackTable, kin) -> np.ndarray:
-        """Flat rows (sensor * N + cell) of the cells a lost track's object may be in at t: the
-        cells of its predicted position and of the four points 2 sigma out along the principal
-        axes of its position covariance (unique)."""
-        x, P = ukf_predict(lost.x, lost.P, self.world.step_s, self.ukf)
-        lam, vec = np.linalg.eigh(P[:, :2, :2])  # (L, 2), (L, 2, 2) columns = axes
-        arms = 2.0 * vec * np.sqrt(np.maximum(lam, 0.0))[:, None, :]  # (L, 2, 2)
-        pts = np.concatenate([x[:, None, :2], x[:, None, :2] + np.swapaxes(arms, 1, 2),
-                              x[:, None, :2] - np.swapaxes(arms, 1, 2)], axis=1)  # (L, 5, 2)
-        cells = self.world.grid.cell_of(inertial_to_fixed(pts.reshape(-1, 2), kin.theta)).reshape(-1, 5)
-        rows = lost.sensor[:, None] * self.N + cells
-        return np.unique(rows[cells >= 0])
 
     def _member(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         """``np.isin(a, b)`` for flat rows in [0, S*N), through a scratch mask (no sort)."""
@@ -376,20 +360,6 @@ class Tracker:
 
     # -- stage 9b ---------------------------------------------------------------------
 
-    def _meas_positions(self, m: Measurements, kin) -> tuple[np.ndarray, np.ndarray]:
-        """Inertial position of each measurement (M, 2) and its spread [km] (M,); an
-        angles-only one is placed where its bearing ray passes closest to its looked cell's
-        centroid (the ray crosses that cell: the object was seen in it)."""
-        g = self.world.grid
-        centroid = fixed_to_inertial(g.centroids[m.cell], kin.theta)
-        u = np.stack([np.cos(m.z[:, 1]), np.sin(m.z[:, 1])], axis=1)
-        d = np.maximum(np.einsum("ij,ij->i", centroid - m.sensor_r, u), 1.0)
-        angles = ~np.isfinite(self.sr[m.taker])
-        rng_ = np.where(angles, d, m.z[:, 0])
-        spread = np.where(angles, self.cell_depth[m.cell] + g.r_outer[m.cell] * (g.theta_end - g.theta_start)[m.cell],
-                          3.0 * np.where(angles, 0.0, self.sr[m.taker]) + 3.0 * self.sb[m.taker] * rng_)
-        return m.sensor_r + rng_[:, None] * u, spread
-
     def update(self, m: Measurements, links: np.ndarray, decided: np.ndarray, decision: np.ndarray, kin,
                t_s: float) -> TrackingStep:
         """Associate, update, count misses, start and confirm tracks; returns the step's record."""
@@ -400,7 +370,10 @@ class Tracker:
         d_m, d_r = np.nonzero(links[m.taker]) if len(m) else (np.empty(0, np.int64), np.empty(0, np.int64))
         hit_t = hit_d = np.empty(0, np.int64)
         gated = np.zeros(len(d_m), dtype=bool)  # inside the gate of some track of its receiver
-        mpos, spread = self._meas_positions(m, kin) if len(m) else (np.empty((0, 2)), np.empty(0))
+        g = self.world.grid
+        mpos, spread = measurement_positions(m.z, m.sensor_r, fixed_to_inertial(g.centroids[m.cell], kin.theta),
+                                             self.sr[m.taker], self.sb[m.taker], self.cell_depth[m.cell],
+                                             g.r_outer[m.cell] * (g.theta_end - g.theta_start)[m.cell])
         if T and len(d_m):
             active = np.flatnonzero(tr.status != LOST)
             reach = 3.0 * np.sqrt(np.trace(tr.P[active][:, :2, :2], axis1=1, axis2=2))
@@ -482,17 +455,9 @@ class Tracker:
 
     def _record(self, m: Measurements, associated: np.ndarray, kin) -> TrackingStep:
         tr = self.tracks
-        No = len(self.world.object_ids)
-        sq = np.full(len(tr), np.nan)
-        custody = np.zeros(No, dtype=bool)
-        has = (tr.object_id >= 0) & (tr.status != LOST)
-        if has.any():
-            idx = np.flatnonzero(has)
-            oi = self._obj_order[np.searchsorted(self._obj_sorted, tr.object_id[idx])]
-            e = tr.x[idx, :2] - kin.object_r[oi]
-            sq[idx] = np.einsum("ij,ij->i", e, e)
-            d2 = np.einsum("ij,ij->i", e, np.linalg.solve(tr.P[idx][:, :2, :2], e[:, :, None])[:, :, 0])
-            custody[oi[d2 <= CUSTODY_D2]] = True
+        live = (tr.object_id >= 0) & (tr.status != LOST)
+        oi = self._obj_order[np.searchsorted(self._obj_sorted, tr.object_id[live])]
+        sq, custody = track_errors(tr.x, tr.P, live, oi, kin.object_r)
         track_looks = np.bincount(tr.sensor[self._track_looks], minlength=self.S) if len(self._track_looks) \
             else np.zeros(self.S, np.int64)
         return TrackingStep(tracks=tr.select(np.arange(len(tr))), measurements=m, search_looks=self._search_looks,

@@ -13,7 +13,10 @@ from __future__ import annotations
 import numpy as np
 from scipy.stats import chi2
 
-__all__ = ["average_interval", "nees", "nis"]
+__all__ = ["average_interval", "nees", "nis", "track_errors", "CUSTODY_D2"]
+
+#: chi-square(2) quantile of a 3-sigma (99.73 %) position ellipse: custody
+CUSTODY_D2 = float(chi2.ppf(0.9973, 2))
 
 
 def nees(x_est, P, x_true) -> np.ndarray:
@@ -60,3 +63,21 @@ def average_interval(dof, n_runs, confidence=0.95) -> tuple[float, float]:
     tail = 0.5 * (1.0 - confidence)
     lo, hi = chi2.ppf([tail, 1.0 - tail], n_runs * dof) / n_runs
     return float(lo), float(hi)
+
+
+def track_errors(x: np.ndarray, P: np.ndarray, labelled: np.ndarray, object_index: np.ndarray,
+                 object_r: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Squared position errors (T,) [km^2] of tracks x (T, 4), P (T, 4, 4) (NaN where not
+    ``labelled`` (T,) bool) against their objects' inertial positions ``object_r`` (No, 2)
+    [km], ``object_index`` (L,) the object row of each labelled track; and custody (No,)
+    bool: some labelled track has its object inside its 3-sigma position ellipse
+    (Mahalanobis d^2 <= :data:`CUSTODY_D2`)."""
+    sq = np.full(len(x), np.nan)
+    custody = np.zeros(len(object_r), dtype=bool)
+    idx = np.flatnonzero(labelled)
+    if len(idx):
+        e = x[idx, :2] - object_r[object_index]
+        sq[idx] = np.einsum("ij,ij->i", e, e)
+        d2 = np.einsum("ij,ij->i", e, np.linalg.solve(P[idx][:, :2, :2], e[:, :, None])[:, :, 0])
+        custody[object_index[d2 <= CUSTODY_D2]] = True
+    return sq, custody

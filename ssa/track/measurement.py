@@ -13,7 +13,8 @@ from typing import NamedTuple
 
 import numpy as np
 
-__all__ = ["OPTICAL", "RADAR", "NoiseModel", "bearing_only", "range_bearing", "sample_measurements", "wrap_angle"]
+__all__ = ["OPTICAL", "RADAR", "NoiseModel", "bearing_only", "range_bearing", "measurement_positions", "sample_measurements",
+           "wrap_angle"]
 
 
 class NoiseModel(NamedTuple):
@@ -85,3 +86,19 @@ def sample_measurements(obj_r, sensor_r, sigma_range, sigma_bearing, rng) -> np.
     z[:, 0] = np.where(inf, np.nan, z[:, 0] + noise[:, 0] * np.where(inf, 0.0, sr))
     z[:, 1] = wrap_angle(z[:, 1] + noise[:, 1] * sb)
     return z
+
+
+def measurement_positions(z: np.ndarray, sensor_r: np.ndarray, centroid: np.ndarray, sigma_range: np.ndarray,
+                          sigma_bearing: np.ndarray, cell_depth: np.ndarray, cell_arc: np.ndarray):
+    """Inertial positions (M, 2) [km] of measurements z (M, 2) taken from ``sensor_r`` (M, 2)
+    in looked cells of inertial centroids ``centroid`` (M, 2), radial depths ``cell_depth``
+    and outer arcs ``cell_arc`` (M,) [km], and their spreads (M,) [km]: 3 sigma of range
+    and bearing. An angles-only one (``sigma_range`` inf) is placed where its bearing ray
+    passes closest to the centroid (the ray crosses that cell: the object was seen in it),
+    its spread the cell's depth plus its arc."""
+    u = np.stack([np.cos(z[:, 1]), np.sin(z[:, 1])], axis=1)
+    d = np.maximum(np.einsum("ij,ij->i", centroid - sensor_r, u), 1.0)
+    angles = ~np.isfinite(sigma_range)
+    rng_ = np.where(angles, d, z[:, 0])
+    spread = np.where(angles, cell_depth + cell_arc, 3.0 * np.where(angles, 0.0, sigma_range) + 3.0 * sigma_bearing * rng_)
+    return sensor_r + rng_[:, None] * u, spread

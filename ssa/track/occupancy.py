@@ -6,16 +6,19 @@ measurements come only from objects, never from empty space), so the probability
 its predicted cell is empty is at most the probability that the object lies outside the
 cell. :func:`outside_cell_bound` bounds that from the track's estimate and the largest
 eigenvalue of its position covariance; :func:`bound_empty` applies such a bound to a log
-belief.
+belief. A lost track's object is somewhere near its last estimate: :func:`search_region`
+gives the cells to search again.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
+from orbits.earth import inertial_to_fixed
+from ssa.track.ukf import UKFParams, ukf_predict
 from ssa.track.values import miss_bounds
 
-__all__ = ["inner_distance", "outside_cell_bound", "bound_empty"]
+__all__ = ["inner_distance", "outside_cell_bound", "bound_empty", "search_region"]
 
 
 def inner_distance(r: np.ndarray, theta: np.ndarray, r_inner: np.ndarray, r_outer: np.ndarray,
@@ -72,3 +75,19 @@ def bound_empty(logp: np.ndarray, cap: np.ndarray) -> np.ndarray:
     new[:, 1:] = log_rest[:, None] + log_share
     out[over] = new
     return out
+
+
+def search_region(x: np.ndarray, P: np.ndarray, sensor: np.ndarray, grid, n_cells: int, theta: float,
+                  dt_s: float, ukf: UKFParams) -> np.ndarray:
+    """Flat rows (sensor * n_cells + cell), unique, of the cells where the objects of lost
+    tracks x (L, 4), P (L, 4, 4) (inertial [km, km/s]) of sensors ``sensor`` (L,) may be
+    ``dt_s`` [s] later, at Earth angle ``theta`` [rad]: the cells of the predicted position
+    and of the four points 2 sigma out along the principal axes of its covariance."""
+    x, P = ukf_predict(x, P, dt_s, ukf)
+    lam, vec = np.linalg.eigh(P[:, :2, :2])  # (L, 2), (L, 2, 2) columns = axes
+    arms = 2.0 * vec * np.sqrt(np.maximum(lam, 0.0))[:, None, :]  # (L, 2, 2)
+    pts = np.concatenate([x[:, None, :2], x[:, None, :2] + np.swapaxes(arms, 1, 2),
+                          x[:, None, :2] - np.swapaxes(arms, 1, 2)], axis=1)  # (L, 5, 2)
+    cells = grid.cell_of(inertial_to_fixed(pts.reshape(-1, 2), theta)).reshape(-1, 5)
+    rows = np.asarray(sensor)[:, None] * n_cells + cells
+    return np.unique(rows[cells >= 0])
