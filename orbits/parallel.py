@@ -25,14 +25,22 @@ def one_thread():
         numba.set_num_threads(prev)
 
 
-def run_kernel(kernel, n_work: int, *args) -> None:
-    """Call a prange kernel, on the calling thread alone when ``n_work`` is small.
+@contextmanager
+def threads_for(n_work: int, minimum: int = PARALLEL_MIN):
+    """numba's thread pool for the block when ``n_work`` >= ``minimum`` work elements, else
+    the calling thread alone (:func:`one_thread`)."""
+    if n_work >= minimum:
+        yield
+        return
+    with one_thread():
+        yield
+
+
+def run_kernel(kernel, n_work: int, *args, minimum: int = PARALLEL_MIN) -> None:
+    """Call a prange kernel, on the calling thread alone when ``n_work`` < ``minimum``.
 
     Launching the thread pool costs tens of microseconds, and milliseconds when another
     process holds the other core; below ``PARALLEL_MIN`` one thread is faster.
     """
-    if n_work >= PARALLEL_MIN:
-        kernel(*args)
-        return
-    with one_thread():
+    with threads_for(n_work, minimum):
         kernel(*args)

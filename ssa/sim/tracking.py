@@ -46,6 +46,7 @@ from ssa.track.ukf import UKFParams, innovation, predict_measurement, ukf_predic
 from ssa.track.values import (categorical_renyi_gain, miss_above, miss_bounds, orbit_horizon, post_covariance,
                               scaled_covariance, ternary_look_value, track_look_value)
 
+
 class Tracker:
     """The track table of a run and the stages that change it; see the module doc."""
 
@@ -79,7 +80,6 @@ class Tracker:
         self.gamma = float(getattr(world.policy, "gamma", 0.0) or 0.0)
         order = np.argsort(world.object_ids, kind="stable")
         self._obj_order, self._obj_sorted = order, np.asarray(world.object_ids)[order]
-        self._looked = np.zeros(0, dtype=bool)  # (T,) tracks looked at by their own sensor this step
         self.filled = np.empty(0, np.int64)  # flat rows a track's belief was moved into this step
         self._mask = np.zeros(self.S * self.N, dtype=bool)  # scratch of _member
         self._bounds = (np.empty(0, np.int64), np.empty(0))  # this step's (rows, bounds) of hold

@@ -29,13 +29,12 @@ thread below ``PARALLEL_MIN`` work elements.
 from __future__ import annotations
 
 import math
-from contextlib import contextmanager
 from dataclasses import dataclass
 
 import numba
 import numpy as np
 
-from orbits.parallel import one_thread
+from orbits.parallel import run_kernel, threads_for
 from orbits.constants import MU_EARTH
 from orbits.twobody import propagate_components
 
@@ -127,22 +126,6 @@ def process_noise(dt, q: float) -> np.ndarray:
         Q[..., i, i + 2] = Q[..., i + 2, i] = q * dt * a / 2.0
         Q[..., i + 2, i + 2] = q * a
     return Q
-
-
-@contextmanager
-def _threads(n_work):
-    """One numba thread for the block when ``n_work`` < ``PARALLEL_MIN`` (also for the
-    propagation kernels of ``orbits.twobody`` called inside it)."""
-    if n_work >= PARALLEL_MIN:
-        yield
-        return
-    with one_thread():
-        yield
-
-
-def _run(kernel, n_work, *args):
-    with _threads(n_work):
-        kernel(*args)
 
 
 # ------------------------------------------------------------------ numba kernels
@@ -396,7 +379,7 @@ def sigma_points(x, P, params: UKFParams = UKFParams()) -> np.ndarray:
     T = x.shape[0]
     out = np.empty((N_STATE, N_SIGMA * T))
     bad = np.empty(T, dtype=np.bool_)
-    _run(sigma_kernel, T * N_SIGMA, x, P, _sigmas(params), out, bad)
+    run_kernel(sigma_kernel, T * N_SIGMA, x, P, _sigmas(params), out, bad, minimum=PARALLEL_MIN)
     _not_pd(bad)
     return out.T.reshape(T, N_SIGMA, N_STATE)
 
@@ -418,7 +401,7 @@ def ukf_predict(x, P, dt, params: UKFParams = UKFParams()) -> tuple[np.ndarray, 
     wm, wc = weights(params)
     x_pred = np.empty_like(x)
     P_pred = np.empty_like(P)
-    with _threads(T * N_SIGMA):
+    with threads_for(T * N_SIGMA, PARALLEL_MIN):  # the propagation kernels of orbits.twobody too
         sigma_kernel(x, P, _sigmas(params), sig, bad)
         _not_pd(bad)
         prop = propagate_components(sig, np.repeat(dt, N_SIGMA), params.mu, out=sig)  # in place
@@ -453,7 +436,8 @@ def predict_measurement(x_pred, P_pred, sensor_r, sigma_range, sigma_bearing, pa
     S = np.empty((T, 2, 2))
     Pxz = np.empty((T, N_STATE, 2))
     bad = np.empty(T, dtype=np.bool_)
-    _run(measurement_kernel, T * N_SIGMA, x_pred, P_pred, sensor, sr, sb, _sigmas(params), wm, wc, zhat, S, Pxz, bad)
+    run_kernel(measurement_kernel, T * N_SIGMA, x_pred, P_pred, sensor, sr, sb, _sigmas(params), wm, wc, zhat, S, Pxz,
+               bad, minimum=PARALLEL_MIN)
     _not_pd(bad)
     return zhat, S, Pxz
 
@@ -487,6 +471,6 @@ def ukf_update(x_pred, P_pred, z, sensor_r, sigma_range, sigma_bearing, params: 
     x = np.empty_like(x_pred)
     P = np.empty_like(P_pred)
     nis = np.empty(T)
-    _run(gain_kernel, T * N_SIGMA, x_pred, P_pred, nu, S, Pxz, x, P, nis)
+    run_kernel(gain_kernel, T * N_SIGMA, x_pred, P_pred, nu, S, Pxz, x, P, nis, minimum=PARALLEL_MIN)
     dof = np.where(np.isnan(zhat[:, 0]), 1, 2)
     return UpdateResult(x=x, P=P, innovation=nu, S=S, nis=nis, dof=dof)

@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.stats import chi2
 
+from orbits.constants import MU_EARTH
 from orbits.earth import inertial_to_fixed
 from ssa.core.grid import PolarGrid
 from ssa.track.consistency import CUSTODY_D2, track_errors
@@ -69,8 +70,8 @@ def test_custody_is_the_three_sigma_ellipse_and_unlabelled_tracks_have_no_error(
 def test_the_search_region_holds_the_cell_of_the_predicted_estimate_and_is_per_sensor():
     grid = PolarGrid.uniform(24, 36)
     N = grid.n_cells
-    r, v = 7000.0, np.sqrt(398600.4418 / 7000.0)
-    x = np.array([[r, 0.0, 0.0, v], [0.0, 26000.0, -np.sqrt(398600.4418 / 26000.0), 0.0]])
+    r, v = 7000.0, np.sqrt(MU_EARTH / 7000.0)
+    x = np.array([[r, 0.0, 0.0, v], [0.0, 26000.0, -np.sqrt(MU_EARTH / 26000.0), 0.0]])
     P = np.stack([np.diag([1.0, 1.0, 1e-6, 1e-6]), np.diag([4e6, 1e4, 1e-2, 1e-2])])
     rows = search_region(x, P, np.array([0, 2]), grid, N, 0.3, 60.0, UKFParams(q=1e-12))
     assert np.all(np.diff(rows) > 0)
