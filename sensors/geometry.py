@@ -50,6 +50,8 @@ __all__ = [
     "field_of_regard_csr",
     "cells_in_field_of_regard",
     "link_graph",
+    "links_from_reach",
+    "FieldOfRegard",
 ]
 
 LOS_RTOL = 1e-9
@@ -104,6 +106,8 @@ def _cos_half_angle(max_half_angle: np.ndarray) -> np.ndarray:
 def _unit_vertical(sensor_pos: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Components of s/|s| (NaN for a sensor at the origin)."""
     norm = np.hypot(sensor_pos[:, 0], sensor_pos[:, 1])
+    if norm.min(initial=np.inf) > 0 and norm.max(initial=0.0) < np.inf:  # the usual case: no 0/0, no inf/inf
+        return sensor_pos[:, 0] / norm, sensor_pos[:, 1] / norm
     with np.errstate(invalid="ignore", divide="ignore"):
         ux = np.where(norm > 0, sensor_pos[:, 0] / norm, np.nan)
         uy = np.where(norm > 0, sensor_pos[:, 1] / norm, np.nan)
@@ -165,21 +169,33 @@ def line_of_sight(a, b, occulting_radius: float | None = R_EARTH) -> np.ndarray:
 # ----------------------------------------------------------------------------- field of regard
 
 
+def _limits(n_s: int, max_range, max_half_angle, occulting_radius) -> tuple:
+    """Validated per-sensor limits (S,) each: (max_range^2, cos(half angle), occulting R^2)."""
+    rmax = _per_sensor("max_range", max_range, n_s)
+    half = _per_sensor("max_half_angle", max_half_angle, n_s)
+    return rmax * rmax, _cos_half_angle(half), _occ2(occulting_radius, n_s)
+
+
+def _sensor_layout(s: np.ndarray) -> tuple:
+    """(sx, sy, |s|^2, ux, uy) of sensor positions s (S, 2), contiguous float64 (S,) each."""
+    sx = np.ascontiguousarray(s[:, 0])
+    sy = np.ascontiguousarray(s[:, 1])
+    ux, uy = _unit_vertical(s)
+    return sx, sy, sx * sx + sy * sy, ux, uy
+
+
+def _point_layout(p: np.ndarray) -> tuple:
+    """(px, py, |p|^2) of points p (C, 2), contiguous float64 (C,) each."""
+    px = np.ascontiguousarray(p[:, 0])
+    py = np.ascontiguousarray(p[:, 1])
+    return px, py, px * px + py * py
+
+
 def _prepare(sensor_pos, points, max_range, max_half_angle, occulting_radius):
     """Validate and lay out the inputs of the field-of-regard kernels (SoA, float64)."""
     s = _points("sensor_pos", sensor_pos, leading=1)
     p = _points("points", points, leading=1)
-    n_s = s.shape[0]
-    rmax = _per_sensor("max_range", max_range, n_s)
-    half = _per_sensor("max_half_angle", max_half_angle, n_s)
-    occ2 = _occ2(occulting_radius, n_s)
-    sx = np.ascontiguousarray(s[:, 0])
-    sy = np.ascontiguousarray(s[:, 1])
-    ux, uy = _unit_vertical(s)
-    px = np.ascontiguousarray(p[:, 0])
-    py = np.ascontiguousarray(p[:, 1])
-    return (sx, sy, sx * sx + sy * sy, ux, uy, rmax * rmax, _cos_half_angle(half), occ2,
-            px, py, px * px + py * py)
+    return _sensor_layout(s) + _limits(s.shape[0], max_range, max_half_angle, occulting_radius) + _point_layout(p)
 
 
 @numba.njit(cache=True)
@@ -279,6 +295,36 @@ def in_field_of_regard(sensor_pos, points, max_range, max_half_angle,
     return _for_mask(args)[0]
 
 
+class FieldOfRegard:
+    """:func:`in_field_of_regard` for S sensors whose limits do not change, validated once
+    (the simulator's per-step test): ``FieldOfRegard(n_sensors, max_range, max_half_angle,
+    occulting_radius, points=None)``, then ``fov(sensor_pos)`` (S, C) bool each step.
+
+    ``points`` (C, 2) [km], when given, are fixed (cell centroids in the Earth-fixed frame)
+    and laid out once; ``fov(sensor_pos, points)`` tests other points (e.g. the sensors
+    themselves, for links). The same kernel and expressions as :func:`in_field_of_regard`,
+    so the masks are equal bit for bit.
+    """
+
+    def __init__(self, n_sensors: int, max_range, max_half_angle,
+                 occulting_radius: float | np.ndarray | None = R_EARTH, points=None):
+        self.n_sensors = int(n_sensors)
+        self._limits = _limits(self.n_sensors, max_range, max_half_angle, occulting_radius)
+        self._points = None if points is None else _point_layout(_points("points", points, leading=1))
+
+    def __call__(self, sensor_pos, points=None) -> np.ndarray:
+        s = _points("sensor_pos", sensor_pos, leading=1)
+        if s.shape[0] != self.n_sensors:
+            raise ValueError(f"sensor_pos must have shape ({self.n_sensors}, 2), got shape {s.shape}")
+        if points is None:
+            if self._points is None:
+                raise ValueError("points are required: this FieldOfRegard was built without fixed points")
+            layout = self._points
+        else:
+            layout = _point_layout(_points("points", points, leading=1))
+        return _for_mask(_sensor_layout(s) + self._limits + layout)[0]
+
+
 def in_field_of_regard_reference(sensor_pos, points, max_range, max_half_angle,
                                  occulting_radius: float | np.ndarray | None = R_EARTH
                                  ) -> np.ndarray:
@@ -347,6 +393,12 @@ def link_graph(sensor_pos, comm_range, comm_half_angle,
         )
     reach = in_field_of_regard(sensor_pos, sensor_pos, comm_range, comm_half_angle,
                                occulting_radius)
+    return links_from_reach(reach)
+
+
+def links_from_reach(reach: np.ndarray) -> np.ndarray:
+    """The link graph (S, S) bool from communication reach (S, S) (reach[i, j]: j is in i's
+    region with a clear line of sight): i-j linked iff each reaches the other; diagonal True."""
     links = reach & reach.T
     np.fill_diagonal(links, True)
     return links

@@ -32,6 +32,7 @@ __all__ = [
     "SequentialDecision",
     "sequential_decision",
     "should_observe",
+    "StoppingRule",
     "stop_now",
     "outcome_matrix",
     "count_vectors",
@@ -87,7 +88,15 @@ def _prepare(prior, likelihood, c_obs, cost, max_obs, check_prior=True):
     cst = check_cost(cost, k)
     batch = pi.shape[:-1]
     n = int(np.prod(batch, dtype=np.int64))
+    c_flat, c_step = _c_obs(c_obs, batch, n)
+    return np.ascontiguousarray(pi.reshape(n, k)), batch, lik, cst, c_flat, c_step, max_obs
+
+
+def _c_obs(c_obs, batch, n):
+    """(c (1,) or (n,), c_step 0 or 1) from c_obs, a scalar or broadcasting to ``batch``."""
     c = np.asarray(c_obs, dtype=np.float64)
+    if c.shape == batch and c.ndim == 1 and c.size > 1 and c.min() >= 0 and c.max() < np.inf:
+        return c.copy(), 1  # the simulator's case: one finite c_obs >= 0 per cell (NaN fails min() >= 0)
     if not np.all(np.isfinite(c)) or np.any(c < 0):
         bad = c[~(np.isfinite(c) & (c >= 0))]
         shown = c.tolist() if c.size <= 8 else f"{bad.size} bad entries, first {float(bad[0])!r}"
@@ -100,11 +109,9 @@ def _prepare(prior, likelihood, c_obs, cost, max_obs, check_prior=True):
         if not ok:
             raise ValueError(f"c_obs of shape {c.shape} does not broadcast to the prior's batch shape {batch}")
     if c.size == 1:
-        c_flat, c_step = c.reshape(1).copy(), 0
-    else:
-        # a fresh writable array: one kernel signature whatever the caller passed
-        c_flat, c_step = np.array(np.broadcast_to(c, batch).reshape(n), dtype=np.float64), 1
-    return np.ascontiguousarray(pi.reshape(n, k)), batch, lik, cst, c_flat, c_step, max_obs
+        return c.reshape(1).copy(), 0
+    # a fresh writable array: one kernel signature whatever the caller passed
+    return np.array(np.broadcast_to(c, batch).reshape(n), dtype=np.float64), 1
 
 
 def _bad_prior(pi, row, batch):
@@ -327,5 +334,33 @@ def should_observe(prior, likelihood, c_obs, *, cost=None, max_obs: int = 4, ret
     if return_decision:
         return observe.reshape(batch), decision.reshape(batch)
     return observe.reshape(batch)
+
+
+class StoppingRule:
+    """:func:`should_observe` for one (likelihood, cost, max_obs), validated once: the
+    simulator's per-step question "which of these cells are worth one more look?".
+
+    ``StoppingRule(likelihood (K, K), cost=None, max_obs=4)``; then
+    ``rule.should_observe(prior (n, K), c_obs)`` with c_obs a scalar or (n,) returns
+    (observe (n,) bool, decision (n,) int64), equal to ``should_observe(prior, likelihood,
+    c_obs, cost=cost, max_obs=max_obs, return_decision=True)``: the same kernel, and prior
+    rows checked on the fly as there.
+    """
+
+    def __init__(self, likelihood, cost=None, max_obs: int = 4):
+        self.max_obs = check_looks("max_obs", max_obs)
+        self.likelihood = _check_likelihood(likelihood)
+        self.k = self.likelihood.shape[0]
+        self.cost = check_cost(cost, self.k)
+
+    def should_observe(self, prior, c_obs) -> tuple[np.ndarray, np.ndarray]:
+        pi = np.asarray(prior, dtype=np.float64)
+        if pi.ndim != 2 or pi.shape[1] != self.k:
+            raise ValueError(f"prior must have shape (n, {self.k}); got {pi.shape}")
+        batch = pi.shape[:1]
+        c, c_step = _c_obs(c_obs, batch, batch[0])
+        _, observe, decision = _run(np.ascontiguousarray(pi), batch, self.likelihood, self.cost, c, c_step,
+                                    self.max_obs, settle=True)
+        return observe, decision
 
 

@@ -25,6 +25,7 @@ from typing import NamedTuple
 import numpy as np
 
 from orbits.constants import R_GEO
+from ssa.core.outcome_kernels import error_counts_kernel, truth_of_cells_kernel
 from ssa.core.records import ObjectOutcome
 
 __all__ = ["FirstTimes", "GeoOutcome", "advance_first_times", "error_counts", "is_geo", "no_first_times",
@@ -108,27 +109,17 @@ def truth_of_cells(object_cells: np.ndarray, object_ids: np.ndarray, object_labe
     decides the cell's state. Objects outside the domain (cell -1) are ignored.
     """
     truth = np.zeros(n_cells, dtype=np.int8)
-    inside = object_cells >= 0
-    if not inside.any():
+    cells = np.asarray(object_cells)
+    if not cells.size:
         return truth, 0
-    cells = object_cells[inside]
-    ids = object_ids[inside]
-    labels = object_labels[inside]
-    order = np.lexsort((ids, cells))  # by cell, then id
-    cells_sorted = cells[order]
-    first = np.ones(len(order), dtype=bool)
-    first[1:] = cells_sorted[1:] != cells_sorted[:-1]
-    truth[cells_sorted[first]] = labels[order][first]
-    n_unique = int(first.sum())
-    counts = np.diff(np.append(np.flatnonzero(first), len(order)))
-    return truth, int((counts > 1).sum()) if n_unique else 0
+    shared = truth_of_cells_kernel(cells, np.asarray(object_ids), np.asarray(object_labels), truth,
+                                   np.empty(n_cells, dtype=np.int64), np.zeros(n_cells, dtype=np.int64))
+    return truth, int(shared)
 
 
 def error_counts(decided: np.ndarray, decision: np.ndarray, truth: np.ndarray):
     """Missed, false and misclassified counts per sensor (S,) for maps (S, N) against truth (N,)."""
-    occupied = truth > 0
-    says_empty = decision == 0
-    missed = np.count_nonzero(decided & says_empty & occupied, axis=1)
-    false = np.count_nonzero(decided & ~says_empty & ~occupied, axis=1)
-    miscls = np.count_nonzero(decided & ~says_empty & occupied & (decision != truth), axis=1)
-    return missed, false, miscls
+    decided = np.asarray(decided)
+    out = np.empty((3, decided.shape[0]), dtype=np.int64)
+    error_counts_kernel(decided, np.asarray(decision), np.asarray(truth), out)
+    return out[0], out[1], out[2]

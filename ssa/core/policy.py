@@ -14,7 +14,7 @@ import numpy as np
 
 from ssa.core.checks import check_cost, check_int, check_looks, check_scalar
 from ssa.core.belief import entropy
-from ssa.core.decision import should_observe
+from ssa.core.decision import StoppingRule
 
 __all__ = ["Policy", "SequentialPolicy", "FixedSamplePolicy", "POLICIES", "make_policy"]
 
@@ -89,6 +89,7 @@ class SequentialPolicy:
         if j_scope not in self.J_SCOPES:
             raise ValueError(f"j_scope must be one of {list(self.J_SCOPES)}; got {j_scope!r}")
         self.j_scope = j_scope
+        self._rules: dict = {}  # likelihood bytes -> its StoppingRule (validated once)
 
     def __repr__(self):
         extra = "" if self.completion_entropy is None else f", completion_entropy={self.completion_entropy!r}"
@@ -96,10 +97,16 @@ class SequentialPolicy:
         cost = None if self.cost is None else self.cost.tolist()
         return f"SequentialPolicy(gamma={self.gamma!r}, max_obs={self.max_obs!r}, cost={cost!r}{extra})"
 
+    def _rule(self, likelihood) -> StoppingRule:
+        lik = np.asarray(likelihood, dtype=np.float64)
+        key = (lik.shape, lik.tobytes())
+        rule = self._rules.get(key)
+        if rule is None:
+            rule = self._rules[key] = StoppingRule(lik, cost=self.cost, max_obs=self.max_obs)
+        return rule
+
     def _observe(self, logp, likelihood, J):
-        return should_observe(
-            np.exp(logp), likelihood, self.gamma * J, cost=self.cost, max_obs=self.max_obs, return_decision=True
-        )
+        return self._rule(likelihood).should_observe(np.exp(logp), self.gamma * J)
 
     def wants(self, logp, likelihood, n_obs, J) -> np.ndarray:
         """bool (M,): observe these cells this step. logp (M, K) normalised log belief.

@@ -39,7 +39,7 @@ import numpy as np
 
 from orbits.constants import OMEGA_EARTH
 from orbits.earth import inertial_to_fixed
-from sensors.geometry import in_field_of_regard, link_graph
+from sensors.geometry import FieldOfRegard, links_from_reach
 from sensors.observe import sample_observations
 from ssa.core.belief import entropy, log_belief, probabilities, to_log_likelihood
 from ssa.core.fusion import fuse_step
@@ -138,6 +138,10 @@ class Simulation:
         _, group_of = np.unique(lik, axis=0, return_inverse=True)
         self._lik_groups = [np.flatnonzero(group_of.reshape(-1) == g) for g in range(group_of.max() + 1)]
         self._upper = np.triu(np.ones((S, S), dtype=bool), 1)  # each linked pair once, first < second
+        # the sensors' limits and the cell centroids, validated and laid out once for every step
+        sn = world.sensors
+        self._fov = FieldOfRegard(S, sn.max_range, sn.max_half_angle, sn.occulting_radius, points=grid.centroids)
+        self._reach = FieldOfRegard(S, sn.comm_range, sn.comm_half_angle, sn.link_occulting_radius)
         self._j_in_view = getattr(world.policy, "j_scope", "domain") == "field-of-regard"
         self.tracker = None  # search and track (ssa.sim.tracking): only when it changes anything
         if world.tracking is not None and world.tracking.active:
@@ -149,9 +153,7 @@ class Simulation:
 
     def fields_of_regard(self, sensor_fixed: np.ndarray) -> np.ndarray:
         """(S, N) bool: which cell centroids each sensor can see."""
-        s = self.world.sensors
-        return in_field_of_regard(sensor_fixed, self.centroids, s.max_range, s.max_half_angle,
-                                  occulting_radius=s.occulting_radius)
+        return self._fov(sensor_fixed)
 
     def J(self) -> np.ndarray:
         """Uncertainty cost (5.17) per sensor (S,), cells counted (docs/decision.md: J counts cells)."""
@@ -264,10 +266,9 @@ class Simulation:
 
     def links(self, sensor_fixed: np.ndarray) -> np.ndarray:
         """Stage 7: the symmetric link graph (S, S) bool; the diagonal says each sensor hears itself."""
-        s_ = self.world.sensors
         if self.S == 1:
             return np.ones((1, 1), bool)
-        return link_graph(sensor_fixed, s_.comm_range, s_.comm_half_angle, occulting_radius=s_.link_occulting_radius)
+        return links_from_reach(self._reach(sensor_fixed, sensor_fixed))
 
     def fuse(self, obs_cells: list, obs_values: list, links: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Stage 8: every observation into its taker's and the taker's neighbours' maps

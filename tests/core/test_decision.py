@@ -16,6 +16,7 @@ from ssa.core.decision import (
     count_vectors,
     outcome_matrix,
     sequential_decision,
+    StoppingRule,
     should_observe,
     stop_now,
 )
@@ -300,6 +301,11 @@ def test_invariants_and_backends_agree(seed, k, max_obs, uca, scalar_c):
         assert not r.observe.any()
     assert not r.observe[cvec >= r.risk[:, 0]].any()  # L c >= risk0 for every L >= 1
     np.testing.assert_array_equal(should_observe(pi, lik, c, cost=cost, max_obs=max_obs), r.observe)
+    # the rule validated once (the simulator's per-step call) answers the same, decisions included
+    want_obs, want_dec = should_observe(pi, lik, c, cost=cost, max_obs=max_obs, return_decision=True)
+    got_obs, got_dec = StoppingRule(lik, cost=cost, max_obs=max_obs).should_observe(pi, c)
+    np.testing.assert_array_equal(got_obs, want_obs)
+    np.testing.assert_array_equal(got_dec, want_dec)
     cm = np.ones((k, k)) - np.eye(k) if cost is None else cost
     stop = pi @ cm.T
     np.testing.assert_allclose(r.risk[:, 0], stop.min(axis=1), atol=1e-15)
@@ -508,3 +514,21 @@ def test_look_ahead_is_capped_before_it_would_take_minutes():
         SequentialPolicy(max_obs=MAX_LOOKS + 1)
     with pytest.raises(ValueError, match="n_looks"):
         outcome_matrix(LIK3, 10_000)
+
+
+def test_stopping_rule_checks_its_calls():
+    from sensors.likelihood import SEED_TERNARY_LIKELIHOOD
+
+    rule = StoppingRule(SEED_TERNARY_LIKELIHOOD)
+    with pytest.raises(ValueError, match=r"prior must have shape \(n, 3\)"):
+        rule.should_observe(np.full((2, 2), 0.5), 0.1)
+    with pytest.raises(ValueError, match="c_obs must be finite and >= 0"):
+        rule.should_observe(np.full((2, 3), 1 / 3), np.array([0.1, np.nan]))
+    with pytest.raises(ValueError, match="c_obs must be finite and >= 0"):
+        rule.should_observe(np.full((2, 3), 1 / 3), np.array([0.1, -1.0]))
+    with pytest.raises(ValueError, match="does not broadcast"):
+        rule.should_observe(np.full((2, 3), 1 / 3), np.array([0.1, 0.2, 0.3]))
+    with pytest.raises(ValueError, match="prior rows"):
+        rule.should_observe(np.array([[0.5, 0.5, 0.5], [1.0, 0.0, 0.0]]), 0.1)
+    with pytest.raises(ValueError, match="likelihood"):
+        StoppingRule(np.eye(3)[:2])

@@ -60,3 +60,45 @@ def test_is_geo_and_the_geo_outcome_record():
                                   [True, True, False, False])
     row = GeoOutcome(id=1, label=2, first_view_s=None, first_correct_s=3.0, first_correct_sensor=4, geo=True)
     assert isinstance(row, ObjectOutcome) and row.geo
+
+
+# -- the kernels against brute force ----------------------------------------------------------
+
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+from ssa.core.outcomes import error_counts, truth_of_cells  # noqa: E402
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.integers(1, 9), st.lists(st.tuples(st.integers(-1, 8), st.integers(1, 2)), max_size=12), st.randoms())
+def test_truth_of_cells_matches_a_brute_force_pass(n_cells, objects, rnd):
+    """Each cell takes the label of the smallest-id object inside; shared = cells with >= 2 objects."""
+    ids = list(range(100, 100 + len(objects)))
+    rnd.shuffle(ids)  # ids in no particular order
+    cells = np.array([min(c, n_cells - 1) for c, _ in objects], dtype=np.int64)
+    labels = np.array([lab for _, lab in objects], dtype=np.int8)
+    truth, shared = truth_of_cells(cells, np.array(ids, dtype=np.int64), labels, n_cells)
+    want = np.zeros(n_cells, dtype=np.int8)
+    for c in range(n_cells):
+        inside = [(ids[i], labels[i]) for i in range(len(objects)) if cells[i] == c]
+        if inside:
+            want[c] = min(inside)[1]
+    assert truth.dtype == np.int8
+    np.testing.assert_array_equal(truth, want)
+    assert shared == sum(int(np.sum(cells == c) > 1) for c in range(n_cells))
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.integers(1, 4), st.integers(1, 8), st.integers(0, 2**32 - 1))
+def test_error_counts_match_a_brute_force_pass(n_sensors, n_cells, seed):
+    rng = np.random.default_rng(seed)
+    decided = rng.random((n_sensors, n_cells)) < 0.7
+    decision = rng.integers(0, 3, (n_sensors, n_cells)).astype(np.int8)
+    truth = rng.integers(0, 3, n_cells).astype(np.int8)
+    missed, false, miscls = error_counts(decided, decision, truth)
+    for s in range(n_sensors):
+        pairs = [(int(decision[s, n]), int(truth[n])) for n in range(n_cells) if decided[s, n]]
+        assert missed[s] == sum(d == 0 and x > 0 for d, x in pairs)
+        assert false[s] == sum(d > 0 and x == 0 for d, x in pairs)
+        assert miscls[s] == sum(d > 0 and x > 0 and d != x for d, x in pairs)

@@ -293,6 +293,27 @@ def test_numba_kernel_equals_numpy_reference_exactly(radius, fp_raise):
         np.testing.assert_array_equal(counts, ref.sum(axis=1))
     assert 0.05 < fast.mean() < 0.95
     assert not fast[0].any() and not fast[:, 5].any()
+    # the simulator's prepared test (limits and fixed points laid out once) gives the same masks,
+    # with a sensor at the origin (the guarded unit vertical) and without (its plain division)
+    for rows in (slice(None), slice(1, None)):
+        o = occ[rows] if np.ndim(occ) else occ
+        prepared = geometry.FieldOfRegard(len(s[rows]), rmax[rows], half[rows], o, points=p)
+        np.testing.assert_array_equal(prepared(s[rows]), ref[rows])
+        np.testing.assert_array_equal(geometry.FieldOfRegard(len(s[rows]), rmax[rows], half[rows], o)(s[rows], p),
+                                      ref[rows])
+
+
+def test_prepared_field_of_regard_checks_its_calls():
+    fov = geometry.FieldOfRegard(2, 1000.0, 1.0)
+    with pytest.raises(ValueError, match=r"sensor_pos must have shape \(2, 2\)"):
+        fov(np.zeros((3, 2)))
+    with pytest.raises(ValueError, match="points are required"):
+        fov(np.ones((2, 2)))
+    with pytest.raises(ValueError, match="max_range"):
+        geometry.FieldOfRegard(2, [1.0, 2.0, 3.0], 1.0)
+    reach = fov(np.array([[R_EARTH, 0.0], [R_EARTH + 10.0, 0.0]]), np.array([[R_EARTH, 0.0], [R_EARTH + 10.0, 0.0]]))
+    links = geometry.links_from_reach(reach)
+    np.testing.assert_array_equal(links, link_graph(np.array([[R_EARTH, 0.0], [R_EARTH + 10.0, 0.0]]), 1000.0, 1.0))
 
 
 def test_csr_and_index_lists_match_the_mask():
