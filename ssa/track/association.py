@@ -18,9 +18,8 @@ from __future__ import annotations
 import itertools
 
 import numpy as np
+from numba import njit
 from scipy.optimize import linear_sum_assignment
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 from scipy.spatial import cKDTree
 from scipy.stats import chi2
 
@@ -163,7 +162,7 @@ def gnn(ti, mi, cost, n_tracks: int, n_meas: int, miss_cost, meas_miss_cost=None
     taking (ties -> unassigned) and are dropped first.
 
     Solved exactly per connected component of the bipartite graph of the pairs with
-    r < 0 (scipy.sparse.csgraph.connected_components): in a component with one track or
+    r < 0 (:func:`components`, union-find): in a component with one track or
     one measurement (a single pair included) its least r is taken; every other component
     is a small dense matrix holding r on its pairs and 0 elsewhere (0 = "not assigned"),
     solved as an assignment problem whose entries with r < 0 are kept: any partial
@@ -213,8 +212,7 @@ def gnn(ti, mi, cost, n_tracks: int, n_meas: int, miss_cost, meas_miss_cost=None
     u = np.searchsorted(nodes, ti)
     v = np.searchsorted(nodes, t + mi)
     nn = nodes.size
-    graph = coo_matrix((np.ones(ti.size), (u, v)), shape=(nn, nn)).tocsr()
-    _, label = connected_components(graph, directed=False)
+    label = components(u, v, nn)
     comp = label[u]
     n_comp = int(label.max()) + 1
     is_track = nodes < t
@@ -243,6 +241,39 @@ def gnn(ti, mi, cost, n_tracks: int, n_meas: int, miss_cost, meas_miss_cost=None
     sm = np.concatenate(sel_m)
     o = np.argsort(st, kind="stable")
     return st[o], sm[o]
+
+
+@njit(cache=True)
+def components(u, v, n):
+    """Connected components of the undirected graph on nodes 0..n-1 with edges (u[i], v[i]):
+    label (n,) int64 in 0..n_comp-1, numbered in order of each component's smallest node
+    (union-find with path halving; one pass over the edges, one over the nodes)."""
+    parent = np.arange(n)
+    for i in range(u.size):
+        a = u[i]
+        while parent[a] != a:
+            parent[a] = parent[parent[a]]
+            a = parent[a]
+        b = v[i]
+        while parent[b] != b:
+            parent[b] = parent[parent[b]]
+            b = parent[b]
+        if a < b:
+            parent[b] = a
+        elif b < a:
+            parent[a] = b
+    label = np.empty(n, dtype=np.int64)
+    n_comp = 0
+    for i in range(n):
+        r = i
+        while parent[r] != r:
+            r = parent[r]
+        if r == i:
+            label[i] = n_comp
+            n_comp += 1
+        else:
+            label[i] = label[r]
+    return label
 
 
 _SMALL = 3  # components up to 3 x 3 are solved by enumerating the 3! permutations at once

@@ -242,3 +242,24 @@ def test_gnn_dense_components_of_every_solver_path(shape):
         got += 2.0 * (2 * shape[0] - n_pairs) + 2.0 * (2 * shape[1] - n_pairs)
         assert got == pytest.approx(2 * _best_matching(cost, 2.0, 2.0), abs=1e-9)
         assert (2 * shape[0], 2 * shape[1] + 1) in set(zip(st_.tolist(), sm.tolist()))
+
+
+@settings(max_examples=200, deadline=None)
+@given(st.integers(1, 30), st.integers(0, 60), st.integers(0, 2**32 - 1))
+def test_components_partition_the_graph_as_scipy_does(n, n_edges, seed):
+    """The union-find labels give scipy's connected components (the same partition), numbered
+    in order of each component's smallest node."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    from ssa.track.association import components
+
+    rng = np.random.default_rng(seed)
+    u = rng.integers(0, n, n_edges).astype(np.int64)
+    v = rng.integers(0, n, n_edges).astype(np.int64)
+    label = components(u, v, n)
+    _, ref = connected_components(coo_matrix((np.ones(n_edges), (u, v)), shape=(n, n)), directed=False)
+    same = label[:, None] == label[None, :]
+    np.testing.assert_array_equal(same, ref[:, None] == ref[None, :])
+    first = [int(np.flatnonzero(label == c)[0]) for c in range(label.max() + 1)]
+    assert first == sorted(first) and label.min() == 0
