@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from contextlib import contextmanager
+from contextlib import nullcontext
 
 import numba
 
@@ -10,30 +10,31 @@ PARALLEL_MIN = 8192
 """Below this many work elements a kernel runs on the calling thread alone."""
 
 
-@contextmanager
-def one_thread():
-    """numba on the calling thread alone for the block; no switch when it already runs one
-    thread (a study worker), since each switch checks the thread pool."""
-    prev = numba.get_num_threads()
-    if prev == 1:
-        yield
-        return
-    numba.set_num_threads(1)
-    try:
-        yield
-    finally:
-        numba.set_num_threads(prev)
+class one_thread:
+    """Context: numba on the calling thread alone for the block; no switch when it already
+    runs one thread (a study worker), since each switch checks the thread pool. A class
+    rather than a generator: it is entered around every small kernel call of a step."""
+
+    __slots__ = ("_prev",)
+
+    def __enter__(self):
+        self._prev = numba.get_num_threads()
+        if self._prev != 1:
+            numba.set_num_threads(1)
+        return self
+
+    def __exit__(self, *exc) -> None:
+        if self._prev != 1:
+            numba.set_num_threads(self._prev)
 
 
-@contextmanager
+_ALL_THREADS = nullcontext()
+
+
 def threads_for(n_work: int, minimum: int = PARALLEL_MIN):
-    """numba's thread pool for the block when ``n_work`` >= ``minimum`` work elements, else
-    the calling thread alone (:func:`one_thread`)."""
-    if n_work >= minimum:
-        yield
-        return
-    with one_thread():
-        yield
+    """Context: numba's thread pool for the block when ``n_work`` >= ``minimum`` work
+    elements, else the calling thread alone (:class:`one_thread`)."""
+    return _ALL_THREADS if n_work >= minimum else one_thread()
 
 
 def run_kernel(kernel, n_work: int, *args, minimum: int = PARALLEL_MIN) -> None:
@@ -42,5 +43,8 @@ def run_kernel(kernel, n_work: int, *args, minimum: int = PARALLEL_MIN) -> None:
     Launching the thread pool costs tens of microseconds, and milliseconds when another
     process holds the other core; below ``PARALLEL_MIN`` one thread is faster.
     """
-    with threads_for(n_work, minimum):
+    if n_work >= minimum:
+        kernel(*args)
+        return
+    with one_thread():
         kernel(*args)

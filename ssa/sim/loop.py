@@ -136,7 +136,8 @@ class Simulation:
         # sensors sharing one likelihood matrix are evaluated by their policy in one call
         lik = world.sensors.likelihood.reshape(S, -1)
         _, group_of = np.unique(lik, axis=0, return_inverse=True)
-        self._lik_groups = [np.flatnonzero(group_of.reshape(-1) == g) for g in range(group_of.max() + 1)]
+        self._group_of = group_of.reshape(-1)
+        self._lik_groups = [np.flatnonzero(self._group_of == g) for g in range(self._group_of.max() + 1)]
         self._upper = np.triu(np.ones((S, S), dtype=bool), 1)  # each linked pair once, first < second
         # the sensors' limits and the cell centroids, validated and laid out once for every step
         sn = world.sensors
@@ -169,29 +170,32 @@ class Simulation:
         seen = np.where(fov, self.H, 0.0).sum(axis=1)
         return np.where(n > 0, seen / (np.log(self.K) * np.maximum(n, 1)), 0.0)
 
-    def _policy_map(self, cells_per_sensor: list[np.ndarray], J: np.ndarray) -> list:
-        """``policy.evaluate`` on each sensor's cells, one call per likelihood group.
-
-        Returns, per sensor, (observe, decided, decision) arrays for its cells.
-        """
+    def _policy_rows(self, rows: np.ndarray, J: np.ndarray) -> tuple:
+        """``policy.evaluate`` on flat rows ``rows`` (R,) = sensor * N + cell of the maps, with
+        c_obs from J (S,) of each row's sensor; one call per likelihood group (one for the
+        built-in scenarios). Returns (observe, decided, decision) (R,) each, aligned with rows."""
         w = self.world
-        N = self.N
-        out: list = [None] * self.S
-        for group in self._lik_groups:
-            counts = np.array([len(cells_per_sensor[s]) for s in group])
-            if not counts.sum():
-                for s in group:
-                    out[s] = (np.empty(0, bool), np.empty(0, bool), np.empty(0, np.int64))
-                continue
-            flat = np.concatenate([s * N + cells_per_sensor[s] for s in group])
-            J_cells = np.repeat(J[group], counts)
-            res = w.policy.evaluate(self.logp[flat], w.sensors.likelihood[group[0]], self.n_obs.reshape(-1)[flat],
-                                    J_cells)
-            bounds = np.concatenate([[0], np.cumsum(counts)])
-            for i, s in enumerate(group):
-                lo, hi = bounds[i], bounds[i + 1]
-                out[s] = tuple(r[lo:hi] for r in res)
+        sensor = rows // self.N
+        if len(self._lik_groups) == 1:
+            if not len(rows):
+                return np.empty(0, bool), np.empty(0, bool), np.empty(0, np.int64)
+            return w.policy.evaluate(self.logp[rows], w.sensors.likelihood[0], self.n_obs.reshape(-1)[rows], J[sensor])
+        out = (np.empty(len(rows), bool), np.empty(len(rows), bool), np.empty(len(rows), np.int64))
+        gid = self._group_of[sensor]
+        for g, group in enumerate(self._lik_groups):
+            sel = np.flatnonzero(gid == g)
+            if len(sel):
+                r = rows[sel]
+                res = w.policy.evaluate(self.logp[r], w.sensors.likelihood[group[0]], self.n_obs.reshape(-1)[r],
+                                        J[sensor[sel]])
+                for o, v in zip(out, res):
+                    o[sel] = v
         return out
+
+    def _per_sensor(self, rows: np.ndarray) -> list[np.ndarray]:
+        """Sorted flat rows (R,) split into each sensor's cell indices (S lists)."""
+        bounds = np.searchsorted(rows, np.arange(self.S + 1) * self.N)
+        return [rows[bounds[s]:bounds[s + 1]] - s * self.N for s in range(self.S)]
 
     def propagate(self, t: float) -> Kinematics:
         """Stage 1-2: inertial states at t [s] of objects (No, 2) and sensors (S, 2) [km, km/s],
@@ -238,16 +242,14 @@ class Simulation:
     def choose(self, fov: np.ndarray, J: np.ndarray, predicted: bool) -> tuple[list, list]:
         """Stage 5: per sensor, its field-of-regard cells (F_s,) and which of them it observes
         (F_s,) bool, from the policy on its own belief with c_obs = gamma * J (J (S,))."""
-        S, N = self.S, self.N
-        fov_cells = [np.flatnonzero(fov[s]) for s in range(S)]
+        rows = np.flatnonzero(fov)
         # a cell reviewed at the end of the last step (same belief, same J) keeps that verdict
-        fresh = ~self.verdict_valid if not predicted else np.ones((S, N), dtype=bool)
-        todo = [c[fresh[s, c]] for s, c in enumerate(fov_cells)]
-        evaluated = self._policy_map(todo, J)
-        for s in range(S):
-            if len(todo[s]):
-                self.observe_verdict[s, todo[s]] = evaluated[s][0]
-        return fov_cells, [self.observe_verdict[s, fov_cells[s]] for s in range(S)]
+        todo = rows if predicted else rows[~self.verdict_valid.reshape(-1)[rows]]
+        if len(todo):
+            self.observe_verdict.reshape(-1)[todo] = self._policy_rows(todo, J)[0]
+        want = self.observe_verdict.reshape(-1)[rows]
+        bounds = np.searchsorted(rows, np.arange(self.S + 1) * self.N)
+        return self._per_sensor(rows), [want[bounds[s]:bounds[s + 1]] for s in range(self.S)]
 
     def observe(self, fov_cells: list, want: list, truth: np.ndarray) -> tuple[list, list, np.ndarray]:
         """Stage 6: per sensor, the cells observed (M_s,) and the sampled values (M_s,) int8,
@@ -291,17 +293,15 @@ class Simulation:
         if predicted:  # every cell's belief moved: all deltas recorded, all decisions reviewed
             touched = np.arange(S * N)
             changed[:] = True
-        review = changed | fov
-        review_cells = [np.flatnonzero(review[s]) for s in range(S)]
-        evaluated = self._policy_map(review_cells, J_policy)
+        review = np.flatnonzero(changed | fov)
+        observe, dec, choice = self._policy_rows(review, J_policy)
         # a verdict stays valid for the next step while its inputs (belief, J) do not move
-        self.verdict_valid[:] = review if not self._j_in_view else False
-        for s in range(S):
-            if len(review_cells[s]):
-                observe, dec, choice = evaluated[s]
-                self.observe_verdict[s, review_cells[s]] = observe
-                self.decided[s, review_cells[s]] = dec
-                self.decision[s, review_cells[s]] = choice
+        self.verdict_valid[:] = False
+        if not self._j_in_view:
+            self.verdict_valid.reshape(-1)[review] = True
+        self.observe_verdict.reshape(-1)[review] = observe
+        self.decided.reshape(-1)[review] = dec
+        self.decision.reshape(-1)[review] = choice
         return J_after, touched
 
     def step(self, want_record: bool = False, want_beliefs: bool = False) -> StepRecord:
