@@ -7,6 +7,9 @@ Figures:
   and for 2 days of simulated time (goal: within 10% of each other).
 - scale: 1e5 cells x 64 sensors x 1e4 objects, steps per second unrecorded (goal >= 2),
   and with search and track on (goal >= 1).
+- leo-meo-mix (1 sidereal day at 60 s), search and track on, unrecorded: the per-step cost
+  of a small tracked run (tens of tracks: Python and numpy call overhead, not arithmetic),
+  against the same run with tracking off.
 """
 
 from __future__ import annotations
@@ -23,6 +26,20 @@ import numpy as np
 from benchmarks._timing import Result
 
 REPO = Path(__file__).resolve().parent.parent
+
+
+def _run_leo(tracking: bool) -> tuple[float, int]:
+    from ssa.scenario import load_scenario, scenario_with
+    from ssa.sim.build import build_world
+    from ssa.sim.loop import simulate
+
+    sc = load_scenario("leo-meo-mix")
+    if tracking:
+        sc = scenario_with(sc, {"tracking.enabled": True})
+    world, _ = build_world(sc)
+    t0 = time.perf_counter()
+    simulate(world)
+    return time.perf_counter() - t0, world.n_steps
 
 
 def _run_sbss(step_s: float, record: bool, duration: float | None = None) -> tuple[float, int]:
@@ -166,6 +183,15 @@ def run(quick: bool) -> list[Result]:
         out.append(Result("geo-belt peak memory, 2 days", long["maxrss_mb"], "MB", baseline=short["maxrss_mb"],
                           baseline_name="geo-belt peak memory, 1 h", goal="within 10%",
                           met=abs(ratio - 1.0) <= 0.10, note=f"2 days / 1 h = {ratio:.3f}"))
+    _run_leo(True)  # warm-up: the tracker's kernels
+    plain = tracked = float("inf")
+    for _ in range(1 if quick else 3):
+        p, n = _run_leo(False)
+        t, _ = _run_leo(True)
+        plain, tracked = min(plain, p), min(tracked, t)
+    out.append(Result(f"leo-meo-mix 1 sidereal day ({n} steps), search and track on, unrecorded", tracked, "s",
+                      baseline=plain, baseline_name="same run, tracking off",
+                      note=f"{tracked / n * 1e3:.2f} ms/step; tracking off {plain / n * 1e3:.2f} ms/step"))
     sps = _scale(3 if quick else 8)
     out.append(Result("scale 1e5 cells x 64 sensors x 1e4 objects, unrecorded", sps, "steps/s",
                       goal=">= 2 steps/s", met=sps >= 2.0))

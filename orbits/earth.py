@@ -114,7 +114,7 @@ def rotate(r, angle):
     r = np.asarray(r, dtype=float)
     c, s = np.cos(angle), np.sin(angle)
     x, y = r[..., 0], r[..., 1]
-    out = np.empty(np.broadcast_shapes(x.shape, np.shape(c)) + (2,))
+    out = np.empty(r.shape if np.ndim(c) == 0 else np.broadcast_shapes(x.shape, np.shape(c)) + (2,))
     out[..., 0] = c * x - s * y
     out[..., 1] = s * x + c * y
     return out

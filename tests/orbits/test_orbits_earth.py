@@ -245,3 +245,15 @@ def test_ground_sites_units_indexing_and_validation():
         GroundSites([0.0, 1.0], [0.0, 1.0, 2.0])
     with pytest.raises(ValueError, match="scalar or a 1-D"):
         sites.propagate(np.zeros((2, 2)))
+
+
+def test_rotate_broadcasts_like_complex_multiplication():
+    rng = np.random.default_rng(3)
+    for shape, angle in [((5, 2), 0.7), ((2,), rng.uniform(-7, 7, 4)), ((3, 4, 2), rng.uniform(-7, 7, 4)),
+                         ((6, 2), rng.uniform(-7, 7, 6)), ((1, 2), rng.uniform(-7, 7, (3, 1)))]:
+        r = rng.normal(size=shape) * 7000.0
+        got = rotate(r, angle)
+        z = (r[..., 0] + 1j * r[..., 1]) * np.exp(1j * np.asarray(angle))
+        assert got.shape == z.shape + (2,)
+        np.testing.assert_allclose(got[..., 0], z.real, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(got[..., 1], z.imag, rtol=0, atol=1e-9)
