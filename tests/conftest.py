@@ -9,12 +9,12 @@ import pytest
 #: at once and spreads the short ones around them, instead of ending on one long test with
 #: the other core idle
 LONGEST_FIRST = (
-    "tests/sim/test_tracking_acceptance.py",  # 880-1,000 s, one xdist group
-    "tests/replay/test_replay_sbss.py::test_stories_over_twenty_seeds",  # 520 s
-    "tests/sim/test_sbss_paper.py",  # 240-260 s on a 2-process pool, one xdist group
-    "tests/cli/test_readme.py::test_every_readme_command_works_from_a_fresh_directory",  # 180-220 s
+    "tests/sim/test_tracking_acceptance.py",  # 760 s (880-1,000 before c8a76df), one xdist group
+    "tests/replay/test_replay_sbss.py::test_stories_over_twenty_seeds",  # 355 s (520)
+    "tests/sim/test_sbss_paper.py",  # 160 s (240-260) on a 2-process pool, one xdist group
+    "tests/cli/test_readme.py::test_every_readme_command_works_from_a_fresh_directory",  # 155 s (180-220)
     "tests/cli/test_cli_readers_damage.py::test_mutated_recordings_through_every_reader_many",  # 6 x 65 s
-    "tests/sim/test_transition_sim.py::test_advection_halves_off_geo_missed_detections_on_leo_meo_mix",  # 130-160 s
+    "tests/sim/test_transition_sim.py::test_advection_halves_off_geo_missed_detections_on_leo_meo_mix",  # 115 s (130-160)
 )
 
 

@@ -34,7 +34,7 @@ tracks bound their cells' P(empty) (15 / 5, p = 0.021; docs/studies/tracking/REA
 predicts with the Keplerian-advection transition (``TRACKED``; the second was added after
 the study had measured it, on the same seeds, with the same criteria unchanged).
 
-All runs are shared through one module-scoped fixture (100 runs, about 5 minutes on one core).
+All runs are shared through one module-scoped fixture (100 runs, about 13 minutes on one core beside a busy other).
 """
 
 from __future__ import annotations
