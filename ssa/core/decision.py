@@ -127,10 +127,11 @@ def _bad_prior(pi, row, batch):
     return ValueError(f"prior rows {what}; row {tuple(int(i) for i in where)} is {p.tolist()}")
 
 
-def _run(pi, batch, lik, cst, c, c_step, max_obs, settle):
-    """numba path: (risk (n, max_obs+1), observe (n,), decision (n,))."""
+def _run(pi, batch, lik, cst, c, c_step, max_obs, settle, tables=None):
+    """numba path: (risk (n, max_obs+1), observe (n,), decision (n,)); ``tables``: the
+    (mc, offsets) of :func:`_tables` for (lik, cst, max_obs), when the caller holds them."""
     n, k = pi.shape
-    mc, offsets = _tables(lik, cst, max_obs)
+    mc, offsets = _tables(lik, cst, max_obs) if tables is None else tables
     risk = np.empty((n, max_obs + 1))
     observe = np.empty(n, dtype=np.bool_)
     decision = np.empty(n, dtype=np.int64)
@@ -352,6 +353,7 @@ class StoppingRule:
         self.likelihood = _check_likelihood(likelihood)
         self.k = self.likelihood.shape[0]
         self.cost = check_cost(cost, self.k)
+        self._tables = _tables(self.likelihood, self.cost, self.max_obs)
 
     def should_observe(self, prior, c_obs) -> tuple[np.ndarray, np.ndarray]:
         pi = np.asarray(prior, dtype=np.float64)
@@ -360,7 +362,7 @@ class StoppingRule:
         batch = pi.shape[:1]
         c, c_step = _c_obs(c_obs, batch, batch[0])
         _, observe, decision = _run(np.ascontiguousarray(pi), batch, self.likelihood, self.cost, c, c_step,
-                                    self.max_obs, settle=True)
+                                    self.max_obs, settle=True, tables=self._tables)
         return observe, decision
 
 

@@ -192,11 +192,6 @@ class Simulation:
                     o[sel] = v
         return out
 
-    def _per_sensor(self, rows: np.ndarray) -> list[np.ndarray]:
-        """Sorted flat rows (R,) split into each sensor's cell indices (S lists)."""
-        bounds = np.searchsorted(rows, np.arange(self.S + 1) * self.N)
-        return [rows[bounds[s]:bounds[s + 1]] - s * self.N for s in range(self.S)]
-
     def propagate(self, t: float) -> Kinematics:
         """Stage 1-2: inertial states at t [s] of objects (No, 2) and sensors (S, 2) [km, km/s],
         the Earth angle theta_E(t) [rad] and the Earth-fixed positions [km]."""
@@ -248,8 +243,9 @@ class Simulation:
         if len(todo):
             self.observe_verdict.reshape(-1)[todo] = self._policy_rows(todo, J)[0]
         want = self.observe_verdict.reshape(-1)[rows]
-        bounds = np.searchsorted(rows, np.arange(self.S + 1) * self.N)
-        return self._per_sensor(rows), [want[bounds[s]:bounds[s + 1]] for s in range(self.S)]
+        b = np.searchsorted(rows, np.arange(self.S + 1) * self.N)  # each sensor's span of the sorted rows
+        return ([rows[b[s]:b[s + 1]] - s * self.N for s in range(self.S)],
+                [want[b[s]:b[s + 1]] for s in range(self.S)])
 
     def observe(self, fov_cells: list, want: list, truth: np.ndarray) -> tuple[list, list, np.ndarray]:
         """Stage 6: per sensor, the cells observed (M_s,) and the sampled values (M_s,) int8,

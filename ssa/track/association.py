@@ -243,6 +243,15 @@ def gnn(ti, mi, cost, n_tracks: int, n_meas: int, miss_cost, meas_miss_cost=None
     return st[o], sm[o]
 
 
+@njit(cache=True, inline="always")
+def _root(parent, a):
+    """The root of node a in the union-find forest ``parent``, halving the path on the way."""
+    while parent[a] != a:
+        parent[a] = parent[parent[a]]
+        a = parent[a]
+    return a
+
+
 @njit(cache=True)
 def components(u, v, n):
     """Connected components of the undirected graph on nodes 0..n-1 with edges (u[i], v[i]):
@@ -250,14 +259,8 @@ def components(u, v, n):
     (union-find with path halving; one pass over the edges, one over the nodes)."""
     parent = np.arange(n)
     for i in range(u.size):
-        a = u[i]
-        while parent[a] != a:
-            parent[a] = parent[parent[a]]
-            a = parent[a]
-        b = v[i]
-        while parent[b] != b:
-            parent[b] = parent[parent[b]]
-            b = parent[b]
+        a = _root(parent, u[i])
+        b = _root(parent, v[i])
         if a < b:
             parent[b] = a
         elif b < a:
