@@ -132,8 +132,8 @@ class Recorder:
     replaced on close). ``run``: the static description (:class:`ssa.core.records.RunInfo`).
     ``flush_seconds``: wall time between flushes (chunk written, OS file flushed) [s];
     0 flushes every step, None only when a chunk reaches ``chunk_size`` bytes.
-    ``compression``: "zstd", "lz4" or "none" (per chunk). ``foxglove``: reserved for
-    Foxglove scene topics, not available yet (must be False).
+    ``compression``: "zstd", "lz4" or "none" (per chunk). Foxglove scene topics are
+    added afterwards, to a copy (:func:`ssa.viz.foxglove.export_foxglove`).
 
     Use as a context manager, or call :meth:`close` / :meth:`abort` yourself. Leaving
     the ``with`` block on KeyboardInterrupt after some step was written keeps the file
@@ -142,9 +142,7 @@ class Recorder:
     """
 
     def __init__(self, path: str | os.PathLike, run: RunInfo, *, flush_seconds: float | None = 2.0,
-                 compression: str = "zstd", chunk_size: int = 1 << 20, foxglove: bool = False):
-        if foxglove:
-            raise ValueError("foxglove: True; Foxglove scene topics are not implemented yet, expected False")
+                 compression: str = "zstd", chunk_size: int = 1 << 20):
         if compression not in _COMPRESSION:
             raise ValueError(f"compression: {compression!r}; expected one of {sorted(_COMPRESSION)}")
         if flush_seconds is not None and not (flush_seconds >= 0 and np.isfinite(flush_seconds)):

@@ -485,7 +485,7 @@ def test_run_killed_while_writing_keeps_every_flushed_step(tmp_path):
 def test_bad_parameters_raise_value_error_naming_them(tmp_path, run):
     p = tmp_path / "r.mcap"
     for kw, match in [({"flush_seconds": -1}, "flush_seconds"), ({"compression": "gzip"}, "compression"),
-                      ({"foxglove": True}, "foxglove"), ({"chunk_size": 0}, "chunk_size")]:
+                      ({"chunk_size": 0}, "chunk_size")]:
         with pytest.raises(ValueError, match=match):
             Recorder(p, run, **kw)
     with pytest.raises(ValueError, match="directory"):
