@@ -91,7 +91,7 @@ def tracking_lines(search_looks: int, track_looks: int, *, budget: str | None = 
     the budget, when known), then, given ``tracks``, one line from its keys ``live`` (tracks
     at the end), ``sensors``, ``tracked`` (objects ever tracked), ``objects``,
     ``in_custody`` (at the end), ``custody`` (mean fraction after the first track, or None)
-    and ``rmse_km`` (median over steps of the confirmed tracks' position RMSE, or None)."""
+    and ``error_km`` (median position error over the confirmed track-steps [km], or None)."""
     out = [f"looks: {search_looks} search, {track_looks} track" + (f"; budget {budget}" if budget else "")]
     if tracks is not None:
         t = tracks
@@ -99,6 +99,6 @@ def tracking_lines(search_looks: int, track_looks: int, *, budget: str | None = 
                    f"{t['tracked']}/{t['objects']}; in custody (within 3 sigma of a track) at the end: "
                    f"{t['in_custody']}; mean custody after the first track: "
                    + (f"{100 * t['custody']:.0f}%" if t["custody"] is not None else "-")
-                   + (f"; confirmed-track position RMSE, median over steps: {t['rmse_km']:.2f} km"
-                      if t["rmse_km"] is not None else ""))
+                   + (f"; confirmed-track position error, median over track-steps: {t['error_km']:.2f} km"
+                      if t["error_km"] is not None else ""))
     return out

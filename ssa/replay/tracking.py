@@ -426,8 +426,8 @@ def looks(rec) -> Looks:
 def summary_lines(rec) -> list[str]:
     """The search-and-track lines of ``ssa-sim replay``'s summary, from the tracking topics:
     looks, live tracks at the last step, objects ever tracked, custody at the end and after
-    the first track (mean over the tracked objects), and the median over steps of the
-    confirmed tracks' position RMSE against truth (the figures ``ssa-sim run`` prints)."""
+    the first track (mean over the tracked objects), and the median position error against
+    truth over every confirmed track-step (the figures ``ssa-sim run`` prints)."""
     data = tracking_data(rec)
     if not len(data.t_s):
         return []
@@ -438,13 +438,8 @@ def summary_lines(rec) -> list[str]:
     live = int((last & (rows.status != LOST)).sum())
     tracked = np.isfinite(cust.fraction)
     conf = (rows.status == CONFIRMED) & err.has_object
-    rmse = np.full(len(data.t_s), np.nan)
-    if conf.any():
-        sq = np.bincount(rows.pos[conf], weights=err.error_km[conf] ** 2, minlength=len(data.t_s))
-        n = np.bincount(rows.pos[conf], minlength=len(data.t_s))
-        rmse[n > 0] = np.sqrt(sq[n > 0] / n[n > 0])
     tracks = {"live": live, "sensors": len(data.sensor_ids), "tracked": int(tracked.sum()),
               "objects": len(data.object_ids), "in_custody": int(data.custody[-1].sum()),
               "custody": float(np.mean(cust.fraction[tracked])) if tracked.any() else None,
-              "rmse_km": float(np.nanmedian(rmse)) if np.isfinite(rmse).any() else None}
+              "error_km": float(np.median(err.error_km[conf])) if conf.any() else None}
     return tracking_lines(int(data.search_looks.sum()), int(data.track_looks.sum()), tracks=tracks)

@@ -123,11 +123,10 @@ def _tracking_lines(world, result) -> list[str]:
     if world.tracking.enabled:
         since = tr["steps_since_first_track"]
         tracked = since > 0
-        rmse = tr["rmse_km"]
         tracks = {"live": int(tr["n_tracks"][-1].sum()), "sensors": len(world.sensors), "tracked": int(tracked.sum()),
                   "objects": len(world.object_ids), "in_custody": int(tr["in_custody"][-1]),
                   "custody": float((tr["custody_steps"][tracked] / since[tracked]).mean()) if tracked.any() else None,
-                  "rmse_km": float(np.nanmedian(rmse)) if np.isfinite(rmse).any() else None}
+                  "error_km": tr["error_median_km"]}
     return ["", *tracking_lines(int(tr["search_looks"].sum()), int(tr["track_looks"].sum()), budget=limit,
                                 tracks=tracks)]
 

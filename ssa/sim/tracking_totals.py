@@ -1,5 +1,6 @@
 """Per-run tracking series for ``SimulationResult.extra["tracking"]`` (docs/tracking.md):
-looks, tracks, measurements, RMSE and custody per step, summed from the loop's
+looks, tracks, measurements, RMSE and custody per step, and the confirmed tracks'
+position errors pooled over the run, summed from the loop's
 ``TrackingStep`` records (``ssa.sim.tracking``)."""
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ class TrackingTotals:
         self.n_tracks = np.zeros((n_steps, n_sensors), dtype=np.int64)
         self.n_measurements = np.zeros(n_steps, dtype=np.int64)
         self.rmse_km = np.full(n_steps, np.nan)
+        self._errors: list[np.ndarray] = []  # [km] confirmed tracks with an object, one array per step
         self.in_custody = np.zeros(n_steps, dtype=np.int64)
         self.first_track_s = np.full(No, np.nan)
         self.custody_steps = np.zeros(No, dtype=np.int64)
@@ -38,6 +40,7 @@ class TrackingTotals:
         ok = np.isfinite(step.position_sq_error) & (tr.status == CONFIRMED)
         if ok.any():
             self.rmse_km[k] = float(np.sqrt(step.position_sq_error[ok].mean()))
+            self._errors.append(np.sqrt(step.position_sq_error[ok]))
         tracked = np.isin(self.object_ids, tr.object_id[live & (tr.object_id >= 0)])
         first = tracked & np.isnan(self.first_track_s)
         self.first_track_s[first] = t_s
@@ -48,10 +51,15 @@ class TrackingTotals:
         self._n = k + 1
 
     def as_dict(self) -> dict:
+        """The series (T, ...) and per-object counts; ``error_median_km``: the median position
+        error [km] over every confirmed track-step with an object (None without one), which a
+        few wild tracks cannot move the way they move a step's RMSE."""
         n = self._n
+        errors = np.concatenate(self._errors) if self._errors else np.empty(0)
         return {
             "track_looks": self.track_looks[:n], "search_looks": self.search_looks[:n],
             "n_tracks": self.n_tracks[:n], "n_measurements": self.n_measurements[:n], "rmse_km": self.rmse_km[:n],
             "in_custody": self.in_custody[:n], "first_track_s": self.first_track_s,
             "custody_steps": self.custody_steps, "steps_since_first_track": self.steps_since_first,
+            "error_median_km": float(np.median(errors)) if len(errors) else None,
         }

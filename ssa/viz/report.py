@@ -224,7 +224,19 @@ def _tracking_section(rec, dpi: int) -> str:
     from ssa.replay.tracking import summary_lines
     from ssa.viz import tracking_figures as tf
 
+    from ssa.replay.tracking import CONFIRMED, track_errors
+
     lines = "".join(f"<p>{html.escape(line)}</p>" for line in summary_lines(rec))
+    err = track_errors(rec)
+    if not np.any((err.rows.status == CONFIRMED) & err.has_object):
+        confirmed = "<p>No confirmed track with an object yet: no track errors or NEES to draw.</p>"
+    else:
+        confirmed = (_img(tf.tracks_figure(rec), "track errors",
+                          "Position error of a few tracks against their objects' true positions, with 3-sigma "
+                          "bounds.", dpi)
+                     + _img(tf.nees_figure(rec), "NEES",
+                            "Mean NEES of the confirmed tracks per step against the chi-square 95 % band of such a "
+                            "mean (4 degrees of freedom); docs/tracking.md, Limits.", dpi))
     return (lines
             + _img(tf.custody_figure(rec), "custody per object",
                    "Custody per object: blue while some track holds it inside its 3-sigma position ellipse, orange "
@@ -232,11 +244,7 @@ def _tracking_section(rec, dpi: int) -> str:
             + _img(tf.looks_figure(rec), "search and track looks",
                    "Looks per step and sensor: search looks (cells) and track looks (measurements of its tracks).",
                    dpi)
-            + _img(tf.tracks_figure(rec), "track errors",
-                   "Position error of a few tracks against their objects' true positions, with 3-sigma bounds.", dpi)
-            + _img(tf.nees_figure(rec), "NEES",
-                   "Mean NEES of the confirmed tracks per step against the chi-square 95 % band of such a mean "
-                   "(4 degrees of freedom); docs/tracking.md, Limits.", dpi))
+            + confirmed)
 
 
 def _page(title: str, md: dict, parts: dict[str, str]) -> str:

@@ -312,8 +312,14 @@ def tracks_figure(rec, sensor_id=None, *, track_ids=None, n_tracks: int = 6, ax=
         conf = rows.t_s[sel & (rows.status == 1)]
         oid = int(rows.object_ids[sel][-1])
         cls = {1: "F", 2: "G"}.get(label_of.get(oid), "?")
-        panels.append({"label": f"track {tid} of V{int(rows.sensor_ids[sel][0])} on O{oid} ({cls})",
-                       "track_id": tid, "t_s": rows.t_s[sel], "error": err.error[sel], "bound": err.bound_xy[sel],
+        # a row labelled with another object (the track took its measurement) is measured
+        # against that object: left out of this panel's error line, which is O{oid}'s
+        error = err.error[sel].copy()
+        other = rows.object_ids[sel] != oid
+        error[other] = np.nan
+        note = f"; {int(other.sum())} steps labelled with other objects not drawn" if other.any() else ""
+        panels.append({"label": f"track {tid} of V{int(rows.sensor_ids[sel][0])} on O{oid} ({cls}){note}",
+                       "track_id": tid, "t_s": rows.t_s[sel], "error": error, "bound": err.bound_xy[sel],
                        "confirmed_s": float(conf[0]) if conf.size else None})
     if not panels:
         raise ValueError(f"sensor: no confirmed track with an object of sensors {sids} in {rec.path}" if sids else
@@ -329,6 +335,8 @@ def nees_figure(rec, sensor_id=None, *, ax=None) -> Figure:
 
     ne = nees(rec)
     mean, n, band = ne.mean_confirmed, ne.n_confirmed, ne.band
+    if not n.any():
+        raise ValueError(f"{rec.path}: no confirmed track with an object: no NEES to draw")
     if sensor_id is not None:
         sids = _sensor_filter(rec, sensor_id)
         r = ne.rows
@@ -341,6 +349,8 @@ def nees_figure(rec, sensor_id=None, *, ax=None) -> Figure:
         band = np.full((T, 2), np.nan)
         for c in np.unique(n[n > 0]).tolist():
             band[n == c] = average_interval(4, c)
+        if not n.any():
+            raise ValueError(f"sensor: no confirmed track with an object of sensors {sids} in {rec.path}")
     who = "" if sensor_id is None else " of " + ", ".join(f"V{s}" for s in _sensor_filter(rec, sensor_id))
     return draw_nees(ne.t_s, mean, band, n, title=f"{_name(rec)}filter consistency: mean NEES of the confirmed "
                      f"tracks{who}", ax=ax)

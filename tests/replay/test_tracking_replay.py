@@ -241,6 +241,12 @@ def test_replay_summary_lines_give_the_run_summary_figures(tmp_path):
         got = trk.summary_lines(r)
     assert got == want
     assert "objects ever tracked: " in got[1] and "mean custody after the first track: " in got[1]
+    # the pooled median of the confirmed track-steps' errors, not a median of per-step RMSEs
+    with open_recording(tmp_path / "t.mcap") as r:
+        err = trk.track_errors(r)
+    conf = (err.rows.status == 1) & err.has_object
+    assert f"position error, median over track-steps: {np.median(err.error_km[conf]):.2f} km" in got[1]
+    assert result.extra["tracking"]["error_median_km"] == pytest.approx(np.median(err.error_km[conf]), rel=1e-12)
 
 
 def test_cli_replay_prints_the_tracking_lines_only_with_tracks(tracking_path, small_recording):

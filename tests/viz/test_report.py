@@ -157,3 +157,19 @@ def test_a_recording_with_tracks_gets_the_search_and_track_section(tracking_reco
     assert sum(1 for section, _ in p.imgs if section == report.TRACKING_SECTION) == 4
     tracking = text[text.index(f'<section id="{report.TRACKING_SECTION}"'):]
     assert ">Search and track<" in tracking and all(f"<p>{line}</p>" in tracking for line in lines)
+
+
+def test_a_tracked_run_without_a_confirmed_track_gets_a_note_not_an_error(tmp_path):
+    """One 60 s step of a tracked run: nothing is confirmed yet. The report still writes
+    (exit 0), with the custody and looks figures and a note in place of the track-error and
+    NEES figures, which draw confirmed tracks only."""
+    from cli.main import main
+
+    p = tmp_path / "one.mcap"
+    assert main(["run", "leo-meo-mix", "--duration", "60", "--set", "tracking.enabled=true", "-q", "-o", str(p)]) == 0
+    assert main(["report", str(p), "-o", str(tmp_path / "rep"), "-q"]) == 0
+    text = (tmp_path / "rep" / "index.html").read_text(encoding="utf-8")
+    parsed = _parse(text)
+    assert parsed.sections == [*report.SECTIONS, report.TRACKING_SECTION]
+    assert sum(1 for section, _ in parsed.imgs if section == report.TRACKING_SECTION) == 2
+    assert "No confirmed track with an object yet: no track errors or NEES to draw." in text

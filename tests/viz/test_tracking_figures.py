@@ -61,10 +61,18 @@ def test_track_error_panels_are_the_query_values(rec):
     fig = tf.tracks_figure(rec, n_tracks=4)
     chosen = tf.pick_tracks(err, 4)
     assert len(chosen) == 4 and len({int(err.rows.object_ids[err.rows.track_ids == t][-1]) for t in chosen}) == 4
+    titles = [a.get_title(loc="left") for a in _visible(fig)]
     for tid in chosen:
         sel = (err.rows.track_ids == tid) & err.has_object
-        np.testing.assert_allclose(_gid(fig, f"ex:{tid}").get_ydata(), err.error[sel, 0])
-        np.testing.assert_allclose(_gid(fig, f"ey:{tid}").get_ydata(), err.error[sel, 1])
+        oid = int(err.rows.object_ids[sel][-1])
+        # the error line is against the panel's object only: rows labelled with another object are gaps
+        other = err.rows.object_ids[sel] != oid
+        want = np.where(other[:, None], np.nan, err.error[sel])
+        np.testing.assert_allclose(_gid(fig, f"ex:{tid}").get_ydata(), want[:, 0])
+        np.testing.assert_allclose(_gid(fig, f"ey:{tid}").get_ydata(), want[:, 1])
+        (title,) = [t for t in titles if t.startswith(f"track {tid} of ")]
+        assert f" on O{oid} (" in title
+        assert ("labelled with other objects not drawn" in title) == bool(other.any())
         b = _gid(fig, f"bx:{tid}").get_ydata()
         n = sel.sum()
         np.testing.assert_allclose(b[:n], err.bound_xy[sel, 0])
@@ -272,12 +280,17 @@ def test_foxglove_export_without_tracking_adds_no_track_entities(tiny_recording,
 
 
 def test_tracks_figure_without_confirmed_tracks_says_so(tmp_path, capsys):
-    """One 60 s step: no track is confirmed yet; the other figures still draw."""
+    """One 60 s step: no track is confirmed yet. The track-error and NEES figures, which
+    draw confirmed tracks only, refuse alike (no blank figure); custody and looks draw."""
     p = tmp_path / "one.mcap"
     assert main(["run", "leo-meo-mix", "--duration", "60", "--set", "tracking.enabled=true", "-q", "-o", str(p)]) == 0
-    assert main(["plot", str(p), "--figure", "tracks", "-o", str(tmp_path / "t.png")]) == 2
-    assert "no confirmed track with an object" in capsys.readouterr().err
-    for kind in ("nees", "custody", "looks"):
+    for kind in ("tracks", "nees"):
+        out = tmp_path / f"{kind}.png"
+        assert main(["plot", str(p), "--figure", kind, "-o", str(out)]) == 2
+        err = capsys.readouterr().err
+        assert "no confirmed track with an object" in err and "Traceback" not in err
+        assert not out.exists()
+    for kind in ("custody", "looks"):
         assert main(["plot", str(p), "--figure", kind, "-q", "-o", str(tmp_path / f"{kind}.png")]) == 0
 
 
