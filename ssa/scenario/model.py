@@ -56,6 +56,10 @@ _NAME_RE = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]*")
 # --- the scenario -----------------------------------------------------------------------------
 
 
+#: [tracking] keys that act with tracking off too (a budget of search looks)
+_TRACKING_OFF_KEYS = ("enabled", "looks_per_step", "allocation")
+
+
 class Scenario(ScenarioModel):
     """A validated scenario. Build it with ``load_scenario`` / ``parse_scenario``.
 
@@ -278,6 +282,7 @@ class Scenario(ScenarioModel):
         for p, pop in enumerate(self.populations):
             if pop.count and (pop.a_km[1] * (1.0 + pop.e[1]) > r_max or pop.a_km[0] * (1.0 - pop.e[1]) < r_min):
                 out.append(f"populations[{p}]: some orbits may leave the grid ({r_min:.10g}..{r_max:.10g} km)")
+        out.extend(self._tracking_warnings())
         out.extend(self._catalog_warnings)
         for i, objs in enumerate(self._catalog_objects):
             outside = [int(n) for n, a, e in zip(objs.ids, objs.a_km, objs.e)
@@ -286,6 +291,23 @@ class Scenario(ScenarioModel):
                 out.append(f"catalogs[{i}]: {len(outside)} object(s) with orbits leaving the grid "
                            f"({r_min:.10g}..{r_max:.10g} km), e.g. {', '.join(map(str, outside[:5]))}; they are "
                            "in no cell part of the time")
+        return out
+
+    def _tracking_warnings(self) -> list[str]:
+        """Tracking settings that change nothing: tracker keys with tracking off, a sensor's
+        ``measurement`` with tracking off, an allocation without a budget."""
+        tr, out = self.tracking_config, []
+        fields = type(tr).model_fields
+        changed = [k for k in fields if k not in _TRACKING_OFF_KEYS and getattr(tr, k) != fields[k].default]
+        if not tr.enabled and changed:
+            out.append(f"tracking.{', tracking.'.join(changed)}: set, but tracking is off (tracking.enabled = "
+                       "false): no effect")
+        if not tr.enabled:
+            out += [f"sensors[{i}].measurement: set, but tracking is off (tracking.enabled = false): no effect"
+                    for i, s in enumerate(self.sensors) if s.measurement is not None]
+        if tr.looks_per_step is None and tr.allocation != fields["allocation"].default:
+            out.append(f"tracking.allocation: {tr.allocation!r}, but there is no budget (tracking.looks_per_step "
+                       "unset: every wanted look is taken): no effect")
         return out
 
 
@@ -337,4 +359,14 @@ def scenario_with(scenario: Scenario, overrides: Mapping[str, Any]) -> Scenario:
     out = validate_data(data, scenario.source, context=f" after override {shown}")
     out._source_text = scenario.source_text
     out._overrides = {**scenario.overrides, **applied}
+    before = set(scenario.warnings)
+    fresh = [m for m in out.warnings if m not in before]
+    if fresh:  # what the overrides made questionable, as parse_scenario warns of the file's own
+        import warnings
+
+        from ssa.scenario.loading import ScenarioWarning
+
+        for message in fresh:
+            warnings.warn(ScenarioWarning(f"scenario {scenario.source} after override {shown}: {message}"),
+                          stacklevel=2)
     return out

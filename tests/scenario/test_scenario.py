@@ -606,3 +606,48 @@ def test_completion_criterion_and_j_scope_reach_the_policy_and_the_recording_hea
                 {"decision.j_scope": "everywhere"}):
         with pytest.raises(InputError, match=next(iter(bad))):
             scenario_with(s, bad)
+
+
+def _warned(overrides, base="leo-meo-mix"):
+    """(the scenario, the ScenarioWarning messages that scenario_with emitted)."""
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        s = scenario_with(load_scenario(base), overrides)
+    return s, [str(w.message) for w in caught if issubclass(w.category, ScenarioWarning)]
+
+
+@pytest.mark.parametrize("key, value", [("look_horizon", "orbit"), ("process_noise", 1e-15), ("kappa", 0.5),
+                                        ("track_evidence", False), ("epsilon_km", 50.0)])
+def test_tracker_settings_with_tracking_off_are_warned_of(key, value):
+    """A [tracking] setting that only the tracker reads changes nothing with tracking off: the
+    user hears so (a warning naming the key), and with tracking on nothing is said."""
+    s, said = _warned({f"tracking.{key}": value})
+    assert any(f"tracking.{key}" in m and "tracking is off" in m and "no effect" in m for m in s.warnings)
+    assert len(said) == 1 and f"tracking.{key}: set, but tracking is off" in said[0]
+    assert f'after override tracking.{key}=' in said[0]
+    on, said_on = _warned({f"tracking.{key}": value, "tracking.enabled": True})
+    assert not [m for m in on.warnings if "tracking" in m] and not said_on
+
+
+def test_settings_that_act_with_tracking_off_are_not_warned_of():
+    """A budget works with tracking off (search looks only), and so does its allocation."""
+    s, said = _warned({"tracking.looks_per_step": 2, "tracking.allocation": "round-robin"})
+    assert not [m for m in s.warnings if "tracking" in m] and not said
+
+
+def test_an_allocation_without_a_budget_and_a_measurement_without_tracking_are_warned_of():
+    s, said = _warned({"tracking.allocation": "round-robin"})
+    assert any(m.startswith("tracking.allocation: 'round-robin', but there is no budget") for m in s.warnings)
+    assert len(said) == 1
+    s, said = _warned({"sensors[0].measurement": {"range_sigma_km": 0.1, "bearing_sigma_deg": 0.01}})
+    assert "sensors[0].measurement: set, but tracking is off (tracking.enabled = false): no effect" in s.warnings
+    on, _ = _warned({"sensors[0].measurement": {"range_sigma_km": 0.1, "bearing_sigma_deg": 0.01},
+                     "tracking.enabled": True})
+    assert not [m for m in on.warnings if "measurement" in m]
+
+
+def test_an_override_that_changes_nothing_questionable_warns_of_nothing():
+    """scenario_with warns only of what its overrides made questionable, not again of the
+    file's own warnings (parse_scenario's)."""
+    _, said = _warned({"decision.gamma": 0.02})
+    assert said == []
