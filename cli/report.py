@@ -16,7 +16,8 @@ def register(sub: argparse._SubParsersAction) -> None:
         help="write a self-contained HTML report of a recording",
         description="Write DIR/index.html: a self-contained report of an ssa-sim recording (summary, "
         "per-sensor and per-object tables, architecture, metrics, errors, cell plots of each object's "
-        "initial cell and every sensor's map at the last step; images embedded, no external files).",
+        "initial cell and every sensor's map at the last step; with tracking, a search-and-track section: "
+        "looks, custody, track errors, NEES; images embedded, no external files).",
     )
     p.add_argument("recording", metavar="FILE", help="ssa-sim recording (.mcap)")
     p.add_argument("-o", "--output", metavar="DIR", help="directory to write index.html into "
