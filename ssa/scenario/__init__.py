@@ -15,10 +15,9 @@ one line per problem: ``<field path>: <what is expected> (got <value>)``. See
 ``docs/scenario.md`` for the schema.
 """
 
-from ssa.scenario._problems import Problem, ScenarioError
+from ssa.scenario._problems import Problem, ScenarioError, ScenarioWarning
 from ssa.scenario.loading import (
     DEFAULT_BUILTIN,
-    ScenarioWarning,
     builtin_names,
     builtin_text,
     load_scenario,

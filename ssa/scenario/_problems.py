@@ -35,6 +35,10 @@ class Problem:
         return head if self.value is None else f"{head} (got {self.value})"
 
 
+class ScenarioWarning(UserWarning):
+    """A valid but questionable scenario setting (e.g. a likelihood with beta_ii <= 0.5)."""
+
+
 class ScenarioError(InputError):
     """A scenario that cannot be read or is invalid; ``problems`` lists every problem found."""
 

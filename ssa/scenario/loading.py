@@ -8,15 +8,11 @@ import warnings
 from importlib import resources
 from pathlib import Path
 
-from ssa.scenario._problems import ScenarioError
+from ssa.scenario._problems import ScenarioError, ScenarioWarning
 from ssa.scenario.limits import MAX_FILE_BYTES, MAX_NESTING, format_bytes
 from ssa.scenario.model import Scenario, validate_data
 
 DEFAULT_BUILTIN = "sbss-paper"
-
-
-class ScenarioWarning(UserWarning):
-    """A valid but questionable scenario setting (e.g. a likelihood with beta_ii <= 0.5)."""
 
 
 def _builtin_dir():

@@ -13,6 +13,7 @@ prior array, likelihood matrices, objects at the epoch) are built by ``ssa.sim.f
 from __future__ import annotations
 
 import re
+import warnings
 from collections.abc import Mapping
 from typing import Any
 
@@ -23,6 +24,7 @@ from ssa.scenario._problems import (
     FieldProblem,
     Problem,
     ScenarioError,
+    ScenarioWarning,
     format_path,
     problems_from_validation_error,
 )
@@ -362,10 +364,6 @@ def scenario_with(scenario: Scenario, overrides: Mapping[str, Any]) -> Scenario:
     before = set(scenario.warnings)
     fresh = [m for m in out.warnings if m not in before]
     if fresh:  # what the overrides made questionable, as parse_scenario warns of the file's own
-        import warnings
-
-        from ssa.scenario.loading import ScenarioWarning
-
         for message in fresh:
             warnings.warn(ScenarioWarning(f"scenario {scenario.source} after override {shown}: {message}"),
                           stacklevel=2)
