@@ -340,10 +340,18 @@ def _as_toml(value) -> str:
 
     if isinstance(value, (list, tuple)):
         return "[" + ", ".join(_as_toml(v) for v in value) + "]"
+    if isinstance(value, dict):  # an inline table, {a = 1, b = "x"} ({} when empty)
+        return "{" + ", ".join(f"{_toml_key(k)} = {_as_toml(v)}" for k, v in value.items()) + "}"
     try:
         return tomli_w.dumps({"v": value}).split("=", 1)[1].strip()
     except (TypeError, ValueError):
         return repr(value)
+
+
+def _toml_key(key) -> str:
+    """A TOML key as written: bare when it can be (A-Z a-z 0-9 _ -), else quoted."""
+    key = str(key)
+    return key if key and re.fullmatch(r"[A-Za-z0-9_-]+", key) else _as_toml(key)
 
 
 def scenario_with(scenario: Scenario, overrides: Mapping[str, Any]) -> Scenario:

@@ -27,19 +27,26 @@ MEASUREMENT_DEFAULTS = {
 }
 
 
+#: the range of noise the filter is known to handle (tests/sim/test_tracking.py runs both
+#: ends): below the floors the covariances lose positive definiteness in float64 against
+#: state components of 1e4 km; a range sigma above the ceiling is no range at all (inf)
+RANGE_SIGMA_KM = (1e-5, 100.0)
+BEARING_SIGMA_DEG = (1e-6, 10.0)
+
+
 class Measurement(ScenarioModel):
-    """A sensor's range-bearing noise: ``range_sigma_km`` (> 0; ``inf`` = angles only) and
-    ``bearing_sigma_deg`` (> 0). A missing key takes the default of the sensor's kind."""
+    """A sensor's range-bearing noise: ``range_sigma_km`` (1e-5 .. 100 km, or ``inf`` =
+    angles only) and ``bearing_sigma_deg`` (1e-6 .. 10 deg). A missing key takes the
+    default of the sensor's kind."""
 
     range_sigma_km: float | None = Field(None, gt=0.0, allow_inf_nan=True)
-    bearing_sigma_deg: float | None = Field(None, gt=0.0, le=10.0)
+    bearing_sigma_deg: float | None = Field(None, ge=BEARING_SIGMA_DEG[0], le=BEARING_SIGMA_DEG[1])
 
     @model_validator(mode="after")
     def _finite_or_inf(self) -> "Measurement":
-        r = self.range_sigma_km
-        if r is not None and (math.isnan(r) or (math.isfinite(r) and r > MAX_DISTANCE_KM)):
-            raise problem("range_sigma_km", f"expected a number > 0 and <= {MAX_DISTANCE_KM:g}, or inf "
-                          "(angles only)", r)
+        r, (lo, hi) = self.range_sigma_km, RANGE_SIGMA_KM
+        if r is not None and (math.isnan(r) or (math.isfinite(r) and not lo <= r <= hi)):
+            raise problem("range_sigma_km", f"expected a number in [{lo:g}, {hi:g}] km, or inf (angles only)", r)
         return self
 
     def sigmas(self, kind: str) -> tuple[float, float]:
@@ -83,10 +90,10 @@ class Tracking(ScenarioModel):
     gate_probability: float = Field(0.999, gt=0.0, lt=1.0)
     confirm_hits: int = Field(3, ge=1, le=100)
     miss_limit: int = Field(3, ge=1, le=100)
-    epsilon_km: float | None = Field(None, gt=0.0, le=MAX_DISTANCE_KM)
+    epsilon_km: float | None = Field(None, ge=1e-3, le=MAX_DISTANCE_KM)
     lost_probability: float = Field(0.5, gt=0.0, lt=1.0)
-    velocity_sigma_frac: float = Field(0.5, gt=0.0, le=2.0)
-    kappa: float = Field(1.0, ge=0.0)
+    velocity_sigma_frac: float = Field(0.5, ge=1e-3, le=2.0)
+    kappa: float = Field(1.0, ge=0.0, le=1e6)
     look_horizon: Literal["step", "orbit"] = "step"
     track_evidence: bool = True
 

@@ -443,7 +443,9 @@ class Tracker:
         if len(start):
             mm, owner = d_m[start], d_r[start]
             guess = np.hypot(*(mpos[mm] - m.sensor_r[mm]).T)
-            x0, P0 = initial_state(m.z[mm], m.sensor_r[mm], self.sr[m.taker[mm]], self.sb[m.taker[mm]],
+            z0 = m.z[mm].copy()  # a noisy range can fall below 0 when its sigma is near the range itself:
+            z0[:, 0] = np.maximum(z0[:, 0], 0.0)  # the track then starts at the sensor, within that sigma
+            x0, P0 = initial_state(z0, m.sensor_r[mm], self.sr[m.taker[mm]], self.sb[m.taker[mm]],
                                    range_guess=guess, range_sigma_guess=self.cell_reach[m.cell[mm]],
                                    velocity_sigma_frac=p.velocity_sigma_frac)
             born = TrackTable.new(self.next_id, owner, x0, P0, self.world.object_ids[m.object_index[mm]],

@@ -271,6 +271,32 @@ def test_override_errors_show_values_as_toml_and_hint_at_booleans(value, shown, 
 
 
 
+@pytest.mark.parametrize("path, value, shown, problem", [
+    ("tracking", {"enabled": True, "kappa": -1}, "tracking={enabled = true, kappa = -1}", "tracking.kappa"),
+    ("tracking", {"enabled": 1}, "tracking={enabled = 1}", "tracking.enabled"),
+    ("tracking.kappa", {}, "tracking.kappa={}", "tracking.kappa"),
+    ("tracking.kappa", [{}], "tracking.kappa=[{}]", "tracking.kappa"),
+    ("sensors[0].measurement", {"range_sigma_km": -1, "a b": 2}, 'sensors[0].measurement={range_sigma_km = -1, '
+     '"a b" = 2}', "sensors[0].measurement"),
+])
+def test_override_errors_show_tables_as_inline_toml(path, value, shown, problem):
+    """A table given to an override is shown as the inline table the user wrote (an empty
+    one raised IndexError while its message was built)."""
+    from ssa.scenario import scenario_with
+
+    with pytest.raises(ScenarioError) as info:
+        scenario_with(load_scenario("leo-meo-mix"), {path: value})
+    assert f"after override {shown} (" in str(info.value), str(info.value)
+    assert any(str(p).startswith(problem) for p in info.value.problems)
+
+
+def test_an_empty_table_override_is_that_table_with_its_defaults():
+    from ssa.scenario import scenario_with
+
+    s = scenario_with(load_scenario("leo-meo-mix"), {"tracking": {}})
+    assert s.tracking_config.enabled is False and s.overrides == {"tracking": {}}
+
+
 def test_with_overrides():
     s = load_scenario(VALID_BASE)
     t = s.with_overrides(duration_s=3600.0, step_s=30.0, seed=9)

@@ -156,6 +156,24 @@ def test_budget_without_tracking(allocation):
     assert res.extra["tracking"]["n_tracks"].sum() == 0
 
 
+@pytest.mark.parametrize("override", [
+    {"sensors[0].measurement.range_sigma_km": 1e-5}, {"sensors[0].measurement.range_sigma_km": 100.0},
+    {"sensors[3].measurement.bearing_sigma_deg": 1e-6}, {"sensors[0].measurement.bearing_sigma_deg": 1e-6},
+    {"tracking.velocity_sigma_frac": 1e-3}, {"tracking.epsilon_km": 1e-3}, {"tracking.kappa": 1e6},
+])
+def test_the_schema_limits_of_the_tracker_run(override):
+    """Each end of the noise and tracker ranges the scenario accepts (docs/scenario.md) runs
+    a tracked leo-meo-mix for two hours without an error or a RuntimeWarning (errors here,
+    pyproject); just beyond them the filter's covariances lost positive definiteness."""
+    world, _ = _world(**{"tracking.enabled": True, **override})
+    res = simulate(world)
+    assert res.extra["tracking"]["n_measurements"].sum() > 0
+    with pytest.raises(Exception, match="expected"):
+        key, value = next(iter(override.items()))
+        scenario_with(load_scenario("leo-meo-mix"), {"tracking.enabled": True, key: value * 10 if value >= 1
+                                                     else value / 10})
+
+
 def _fake_track(sim, sensor, cell, status=CONFIRMED):
     """A track of ``sensor`` standing at the centroid of ``cell`` at t = 0 (moves with the
     inertial frame, so the Earth-fixed cell it is predicted in changes as the Earth turns)."""
