@@ -349,13 +349,19 @@ def export_foxglove(in_path, out_path, *, max_arc_step_deg: float = 5.0, overwri
     from mcap.writer import Writer
 
     from ssa.replay import RecordingError
-    from ssa.replay.tracking import message_tracks, tracks_channel_id
+    from ssa.replay.tracking import has_tracking, message_tracks, tracking_data, tracks_channel_id
     from ssa.version import __version__
 
     if not max_arc_step_deg > 0:
         raise ValueError(f"max_arc_step_deg: {max_arc_step_deg!r}; expected > 0")
     src, dst = _check_paths(in_path, out_path, overwrite)
     rec = _open_input(src)
+    if has_tracking(rec):  # every check ssa-sim replay makes of the tracking topics, before a byte is written
+        try:
+            tracking_data(rec)
+        except RecordingError as exc:
+            rec.close()
+            raise InputError(f"input: {exc}") from None
     tmp = dst.with_name(f".{dst.name}.{os.getpid()}.partial")
     static = _Static(r_inner=rec.r_inner_km, r_outer=rec.r_outer_km, theta_start=rec.theta_start_rad,
                      theta_end=rec.theta_end_rad, sensor_ids=rec.sensor_ids.tolist())

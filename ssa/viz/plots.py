@@ -17,6 +17,7 @@ from pathlib import Path
 import numpy as np
 from matplotlib.figure import Figure
 
+from ssa.errors import InputError
 from ssa.viz.drawing import CellBounds, map_entropy, orbit_ellipse, rotate, state_names, time_axis
 from ssa.viz.figures import cell_title, draw_architecture, draw_cell, draw_errors, draw_map, draw_metrics
 from ssa.viz.palette import CLASS_COLOURS, EARTH_COLOUR, OKABE_ITO, SENSOR_COLOURS, STATE_COLOURS
@@ -241,6 +242,8 @@ def render(rec, figure: str, *, step: int | None = None, cell: int | None = None
     """One named figure of a recording; the CLI's entry point. Raises ValueError naming a bad argument."""
     if figure not in FIGURES:
         raise ValueError(f"figure: {figure!r}; expected one of {sorted(FIGURES)}")
+    if not rec.n_steps:  # a file cut before its first complete step: no figure has anything to draw
+        raise InputError(f"{rec.path}: the recording holds no complete step")
     if figure == "architecture":
         return architecture_figure(rec, 0 if step is None else step, **kw)
     if figure == "cell":
