@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from scipy.special import erfc, logsumexp, xlogy
+from scipy.special import erfc, xlogy
 
 from orbits.constants import MU_EARTH, SIDEREAL_DAY
 from orbits.elements import inverse_semi_major_axis
@@ -197,6 +197,23 @@ def categorical_renyi_gain(p, likelihood, alpha: float = 0.5, base: float = 2.0)
     return np.maximum(out, 0.0)
 
 
+def logsumexp_rows(a: np.ndarray) -> np.ndarray:
+    """``scipy.special.logsumexp(a, axis=1, keepdims=True)`` of a real (C, K) array, the same
+    float64 bits (scipy 1.17's steps: the row maximum taken out, its ties counted, the rest
+    summed through log1p; where that is not finite, the plain log of the sum), without the
+    array-API dispatch that costs most of a call on the few cells of one sensor's looks."""
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        out_inf = np.log(np.sum(np.exp(a), axis=1, keepdims=True))
+        a_max = np.max(a, axis=1, keepdims=True)
+        at_max = a == a_max
+        m = np.sum(at_max.astype(np.float64), axis=1, keepdims=True)
+        rest = np.where(at_max, -np.inf, a)
+        s = np.sum(np.exp(rest - a_max), axis=1, keepdims=True)
+        s = np.where(s == 0, s, s / m)
+        out = np.log1p(s) + np.log(m) + a_max
+    return np.where(np.isfinite(out), out, out_inf)
+
+
 def ternary_look_value(logp, likelihood, cost, c_obs) -> np.ndarray:
     """Stop risk minus one-look-ahead risk of a K-state search cell (C,) (seed 5.2, 5.3;
     (6.3)-(6.8) for K = 2): the risk one more look saves.
@@ -231,7 +248,7 @@ def ternary_look_value(logp, likelihood, cost, c_obs) -> np.ndarray:
     if not np.all(np.isfinite(c)) or np.any(c < 0):
         raise ValueError("c_obs must be finite and >= 0")
     with np.errstate(under="ignore", invalid="ignore"):
-        p = np.exp(lp - logsumexp(lp, axis=1, keepdims=True))
+        p = np.exp(lp - logsumexp_rows(lp))
     if not np.all(np.isfinite(p)):
         raise ValueError("logp rows must not be all -inf")
     with np.errstate(under="ignore"):

@@ -5,6 +5,7 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings, strategies as st
 from scipy import integrate
 
 from ssa.core.decision import sequential_decision
@@ -236,3 +237,23 @@ def test_orbit_horizon_is_keplers_period_against_integration():
     end = solve_ivp(f, (0.0, T[0]), x[0], method="DOP853", rtol=1e-12, atol=1e-9).y[:, -1]
     assert np.allclose(end[:2], x[0, :2], atol=1e-4) and np.allclose(end[2:], x[0, 2:], atol=1e-8)
     assert orbit_horizon(x, cap=3600.0).tolist() == [3600.0] * 3
+
+
+@settings(max_examples=300, deadline=None)
+@given(st.integers(1, 40), st.integers(2, 5), st.integers(0, 2**32 - 1), st.sampled_from([0.01, 1.0, 30.0, 700.0]),
+       st.floats(0.0, 0.6))
+def test_logsumexp_rows_is_scipys_to_the_bit(c, k, seed, scale, p_inf):
+    """The row logsumexp the look values use gives scipy's float64 bits, with ties at the
+    maximum, -inf entries and all -inf rows (its result is then -inf, as scipy's)."""
+    from scipy.special import logsumexp
+
+    from ssa.track.values import logsumexp_rows
+
+    rng = np.random.default_rng(seed)
+    a = np.round(rng.normal(scale=scale, size=(c, k)), int(rng.integers(0, 4)))  # rounding makes ties
+    a[rng.random((c, k)) < p_inf] = -np.inf
+    with np.errstate(divide="ignore", invalid="ignore"):
+        want = logsumexp(a, axis=1, keepdims=True)
+    got = logsumexp_rows(a)
+    assert got.shape == want.shape == (c, 1)
+    assert np.array_equal(got.view(np.int64), want.view(np.int64))
