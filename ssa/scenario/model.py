@@ -370,9 +370,8 @@ def scenario_with(scenario: Scenario, overrides: Mapping[str, Any]) -> Scenario:
     out._source_text = scenario.source_text
     out._overrides = {**scenario.overrides, **applied}
     before = set(scenario.warnings)
-    fresh = [m for m in out.warnings if m not in before]
-    if fresh:  # what the overrides made questionable, as parse_scenario warns of the file's own
-        for message in fresh:
+    for message in out.warnings:  # what the overrides made questionable, as parse_scenario warns of the file's own
+        if message not in before:
             warnings.warn(ScenarioWarning(f"scenario {scenario.source} after override {shown}: {message}"),
                           stacklevel=2)
     return out
