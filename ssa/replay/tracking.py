@@ -309,7 +309,7 @@ def tracking_data(rec) -> TrackingData:
     if len(tracks) and (tracks.status.max() > LOST or tracks.cells.min() < -1 or tracks.cells.max() >= rec.n_cells):
         raise rec._bad("/ssa/tracks: a status above 2 or a cell outside the grid")
     check_values(rec, tracks, meas)
-    out = TrackingData(steps=rec.steps[truth_pos].copy(), t_s=t_s, truth_pos=truth_pos,
+    out = TrackingData(steps=steps.copy(), t_s=t_s, truth_pos=truth_pos,
                        sensor_ids=rec.sensor_ids.copy(), object_ids=rec.object_ids.copy(), tracks=tracks,
                        search_looks=looks_arr[0], track_looks=looks_arr[1], associated=looks_arr[2],
                        custody=custody, measurements=meas)

@@ -221,10 +221,8 @@ def render_html(rec, *, title: str | None = None, dpi: int = 90) -> str:
 
 def _tracking_section(rec, dpi: int) -> str:
     """Search and track: the summary lines and the four tracking figures (docs/figures.md)."""
-    from ssa.replay.tracking import summary_lines
+    from ssa.replay.tracking import CONFIRMED, summary_lines, track_errors
     from ssa.viz import tracking_figures as tf
-
-    from ssa.replay.tracking import CONFIRMED, track_errors
 
     lines = "".join(f"<p>{html.escape(line)}</p>" for line in summary_lines(rec))
     err = track_errors(rec)
