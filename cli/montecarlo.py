@@ -13,6 +13,7 @@ import argparse
 import math
 import signal
 import sys
+import warnings
 from pathlib import Path
 
 from cli._common import add_overwrite, as_flags
@@ -145,7 +146,7 @@ def make_engine(workers: int | None = None, scheduler: str | None = None, dask_l
 
 
 def run(args) -> int:
-    from ssa.scenario import load_scenario
+    from ssa.scenario import ScenarioWarning, load_scenario
     from ssa.study import plan_study, plot_metric
 
     if args.runs < 1:
@@ -173,12 +174,19 @@ def run(args) -> int:
     if len(set(given.values())) != len(given):
         raise InputError(f"{', '.join(given)}: output files must be distinct")
 
-    scenario = load_scenario(args.scenario)
-    scenario = scenario.with_overrides(duration_s=args.duration, step_s=args.step)
-    with as_flags(FLAGS):
-        plan = plan_study(scenario, args.runs, args.sweep, master_seed=args.seed,
-                          common_seeds=not args.independent_seeds, record_dir=args.record_dir,
-                          overwrite=args.overwrite, series_points=args.series_points if args.series else 0)
+    with warnings.catch_warnings(record=True) as caught:  # the scenario's and each sweep point's, as run prints them
+        warnings.simplefilter("always", ScenarioWarning)
+        scenario = load_scenario(args.scenario)
+        scenario = scenario.with_overrides(duration_s=args.duration, step_s=args.step)
+        with as_flags(FLAGS):
+            plan = plan_study(scenario, args.runs, args.sweep, master_seed=args.seed,
+                              common_seeds=not args.independent_seeds, record_dir=args.record_dir,
+                              overwrite=args.overwrite, series_points=args.series_points if args.series else 0)
+    for w in caught:
+        if issubclass(w.category, ScenarioWarning):
+            print(f"ssa-sim: warning: {w.message}", file=sys.stderr)
+        else:  # not ours: shown as Python would
+            warnings.showwarning(w.message, w.category, w.filename, w.lineno)
     metrics = args.metric or list(DEFAULT_METRICS)
     unknown = [m for m in metrics if m not in plan.columns]
     if unknown:

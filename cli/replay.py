@@ -46,7 +46,7 @@ def _check_options(args) -> None:
 def _output(path: str | None, option: str, args) -> None:
     """Check a CSV output path before any work is done: never the recording being read."""
     if path is not None:
-        check_output_file(path, option, inputs=(args.file,), overwrite=args.overwrite)
+        check_output_file(path, option, suffixes=(".csv",), inputs=(args.file,), overwrite=args.overwrite)
 
 
 def run(args) -> int:

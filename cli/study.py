@@ -183,10 +183,10 @@ def run_integrated(args) -> int:
     return _finish6(result, out)
 
 
-def _check_out(flag: str, value: str | None, overwrite: bool) -> Path | None:
+def _check_out(flag: str, value: str | None, overwrite: bool, suffixes: tuple[str, ...]) -> Path | None:
     if value is None:
         return None
-    return check_output_file(value, flag, writable=False, overwrite=overwrite)
+    return check_output_file(value, flag, suffixes=suffixes, writable=False, overwrite=overwrite)
 
 
 def _policies(args) -> list[str]:
@@ -210,22 +210,24 @@ def _policies(args) -> list[str]:
 
 
 def run(args) -> int:
+    from ssa.core.checks import MAX_LOOKS
     from ssa.study.gridstudy import run_grid_study
 
     if args.runs < 1:
         raise InputError(f"--runs must be a positive integer; got {args.runs}")
     if args.steps < 1:
         raise InputError(f"--steps must be a positive integer; got {args.steps}")
-    if args.max_obs < 1:
-        raise InputError(f"--max-obs must be a positive integer; got {args.max_obs}")
+    if not 1 <= args.max_obs <= MAX_LOOKS:
+        raise InputError(f"--max-obs must be an integer in 1..{MAX_LOOKS} (the exact rule's tables grow as "
+                         f"L^3); got {args.max_obs}")
     if args.completion_entropy is not None and not 0 <= args.completion_entropy <= 1.0986:
         raise InputError(f"--completion-entropy must be in [0, ln 3] nats; got {args.completion_entropy}")
     if args.seed < 0:
         raise InputError(f"--seed must be >= 0; got {args.seed}")
     if not (args.gamma >= 0 and args.gamma != float("inf")):
         raise InputError(f"--gamma must be finite and >= 0; got {args.gamma}")
-    md_path = _check_out("--markdown", args.markdown, args.overwrite)
-    csv_path = _check_out("--csv", args.csv, args.overwrite)
+    md_path = _check_out("--markdown", args.markdown, args.overwrite, (".md",))
+    csv_path = _check_out("--csv", args.csv, args.overwrite, (".csv",))
     result = run_grid_study(
         args.runs,
         args.seed,

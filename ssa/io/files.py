@@ -39,6 +39,8 @@ def check_output_file(path: str | os.PathLike, flag: str, *, suffixes: tuple[str
     """
     p = Path(path)
     shown = repr(path) if isinstance(path, str) else repr(str(path))
+    if isinstance(path, str) and path.endswith(("/", os.sep)):  # Path() drops the slash that says "a directory"
+        raise InputError(f"{flag}: {shown} names a directory; expected a file name")
     try:
         _check_output_file(p, shown, flag, suffixes, writable, inputs, overwrite)
     except OSError as exc:  # a name too long, a loop of links, /proc or /sys, a read-only file system
@@ -50,12 +52,12 @@ def _check_output_file(p: Path, shown: str, flag: str, suffixes, writable: bool,
     for src in inputs:
         if same_file(p, src):
             raise InputError(f"{flag}: {shown} is the input file {str(src)!r}; expected another path")
-    if suffixes and p.suffix.lower() not in suffixes:
-        raise InputError(f"{flag}: {shown}: expected a file name ending in {' or '.join(suffixes)}")
     if p.is_dir():
         raise InputError(f"{flag}: {shown} is a directory; expected a file name")
     if p.exists() and not p.is_file():
         raise InputError(f"{flag}: {shown} is not a regular file (a device or a pipe); expected a file name")
+    if suffixes and p.suffix.lower() not in suffixes:
+        raise InputError(f"{flag}: {shown}: expected a file name ending in {' or '.join(suffixes)}")
     if not overwrite and (p.exists() or p.is_symlink()):
         raise InputError(f"{flag}: {shown} exists; {OVERWRITE_HINT}")
     parent = p.parent if str(p.parent) else Path(".")

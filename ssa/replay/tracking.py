@@ -306,9 +306,7 @@ def tracking_data(rec) -> TrackingData:
     t_s = rec.t_s[truth_pos].astype(np.float64)
     tracks = _track_rows(tparts, t_s)
     meas = _measurement_rows(mparts, t_s)
-    if len(tracks) and (tracks.status.max() > LOST or tracks.cells.min() < -1 or tracks.cells.max() >= rec.n_cells):
-        raise rec._bad("/ssa/tracks: a status above 2 or a cell outside the grid")
-    check_values(rec, tracks, meas)
+    check_values(rec, tracks, meas, steps)
     out = TrackingData(steps=steps.copy(), t_s=t_s, truth_pos=truth_pos,
                        sensor_ids=rec.sensor_ids.copy(), object_ids=rec.object_ids.copy(), tracks=tracks,
                        search_looks=looks_arr[0], track_looks=looks_arr[1], associated=looks_arr[2],

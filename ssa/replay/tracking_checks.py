@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 
 from ssa.track.records import TRACK_LOOK
+from ssa.track.tracks import LOST
 
 __all__ = ["MAX_STATE", "check_values"]
 
@@ -14,37 +15,64 @@ __all__ = ["MAX_STATE", "check_values"]
 MAX_STATE = 1e9
 
 
-def check_values(rec, tracks, meas) -> None:
+def _first(rec, topic: str, bad: np.ndarray, rows, steps: np.ndarray, what: str, value) -> None:
+    """Raise naming ``topic``, the step, sensor and value of the first row where ``bad`` (R,) holds."""
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise rec._bad(f"{topic} at step {int(steps[rows.pos[i]])}, sensor {int(rows.sensor_ids[i])}: {what} "
+                       f"(got {value(i)})")
+
+
+def check_values(rec, tracks, meas, steps: np.ndarray) -> None:
     """Raise for what the writer never records in ``tracks`` (``TrackRows``) and ``meas``
-    (``MeasurementRows``) of recording ``rec``: a non-finite or absurd track state, a track
-    id twice at one step, a covariance that is not positive definite, an object id the run
-    does not have, a measurement kind other than search (0) or track (1), a non-finite
-    bearing or sensor position, a sigma that is not > 0, a range that is NaN though measured."""
+    (``MeasurementRows``) of recording ``rec`` (``steps``: the step number of each row
+    position), naming the first offending row: a track state that is not finite or beyond
+    :data:`MAX_STATE`, a covariance that is not finite or not positive definite, a track id
+    twice at one step, an object id the run does not have, a cell outside the grid, a
+    status above lost (2); a measurement kind other than search (0) or track (1), a
+    non-finite bearing, sensor position or measured range, a sigma that is not > 0 (a range
+    sigma may be inf: angles only)."""
     known = np.append(np.asarray(rec.object_ids, dtype=np.int64), -1)
-    if len(tracks):
-        if not (np.isfinite(tracks.state).all() and np.isfinite(tracks.covariance).all()):
-            raise rec._bad("/ssa/tracks: a state or covariance that is not finite")
-        if np.abs(tracks.state).max() > MAX_STATE:
-            raise rec._bad(f"/ssa/tracks: a state component beyond {MAX_STATE:g} (km or km/s)")
-        key = tracks.pos * (1 << 32) + tracks.track_ids
-        if len(np.unique(key)) != len(key):
-            raise rec._bad("/ssa/tracks: a track id twice at one step (ids are unique in a run)")
+    t, m, N = tracks, meas, rec.n_cells
+    if len(t):
+        T = "/ssa/tracks"
+        _first(rec, T, ~np.isfinite(t.state).all(axis=1) | (np.abs(t.state) > MAX_STATE).any(axis=1), t, steps,
+               f"a state that is not finite or beyond {MAX_STATE:g} (km, km/s)",
+               lambda i: f"track {t.track_ids[i]}: {t.state[i].tolist()}")
+        _first(rec, T, ~np.isfinite(t.covariance).all(axis=(1, 2)), t, steps, "a covariance that is not finite",
+               lambda i: f"track {t.track_ids[i]}")
+        _first(rec, T, t.status > LOST, t, steps, "a status above 2 (lost)", lambda i: int(t.status[i]))
+        _first(rec, T, (t.cells < -1) | (t.cells >= N), t, steps, f"a cell outside the grid (0..{N - 1}, -1 none)",
+               lambda i: int(t.cells[i]))
+        _first(rec, T, ~np.isin(t.object_ids, known), t, steps, "an object id the run does not have",
+               lambda i: int(t.object_ids[i]))
+        key = t.pos * (1 << 32) + t.track_ids
+        order = np.argsort(key, kind="stable")
+        twice = np.zeros(len(t), bool)
+        twice[order[1:][np.diff(key[order]) == 0]] = True
+        _first(rec, T, twice, t, steps, "a track id twice at one step (ids are unique in a run)",
+               lambda i: int(t.track_ids[i]))
         try:
-            np.linalg.cholesky(tracks.covariance)
+            np.linalg.cholesky(t.covariance)  # the usual case: all positive definite, one call
         except np.linalg.LinAlgError:
-            raise rec._bad("/ssa/tracks: a covariance that is not positive definite") from None
-        if not np.isin(tracks.object_ids, known).all():
-            raise rec._bad("/ssa/tracks: an object id the run does not have")
-    if len(meas):
-        ranged = np.isfinite(meas.range_sigma_km)
-        sigmas_ok = (((meas.range_sigma_km > 0) | np.isposinf(meas.range_sigma_km)).all()
-                     and (np.isfinite(meas.bearing_sigma_rad) & (meas.bearing_sigma_rad > 0)).all())
-        if not (sigmas_ok and np.isfinite(meas.sensor_r).all()):
-            raise rec._bad("/ssa/measurements: a sensor position that is not finite, or a sigma that is not > 0 "
-                           "(a range sigma may be inf: angles only)")
-        if (meas.kind.max() > TRACK_LOOK or not np.isfinite(meas.bearing_rad).all()
-                or not np.isfinite(meas.range_km[ranged]).all()):
-            raise rec._bad("/ssa/measurements: a kind other than 0 (search) or 1 (track), a bearing that is not "
-                           "finite, or a measured range that is not")
-        if not np.isin(meas.object_ids, known).all() or meas.cells.min() < -1 or meas.cells.max() >= rec.n_cells:
-            raise rec._bad("/ssa/measurements: an object id the run does not have or a cell outside the grid")
+            lowest = np.linalg.eigvalsh(t.covariance).min(axis=1)
+            _first(rec, T, ~(lowest > 0), t, steps, "a covariance that is not positive definite",
+                   lambda i: f"track {t.track_ids[i]}, smallest eigenvalue {float(lowest[i])!r}")
+            raise rec._bad(f"{T}: a covariance that is not positive definite") from None
+    if len(m):
+        M = "/ssa/measurements"
+        _first(rec, M, m.kind > TRACK_LOOK, m, steps, "a kind other than 0 (search) or 1 (track)",
+               lambda i: int(m.kind[i]))
+        _first(rec, M, ~np.isfinite(m.bearing_rad) | (np.isfinite(m.range_sigma_km) & ~np.isfinite(m.range_km)), m,
+               steps, "a bearing, or a measured range, that is not finite",
+               lambda i: f"range {m.range_km[i]!r} km, bearing {m.bearing_rad[i]!r} rad")
+        _first(rec, M, ~np.isfinite(m.sensor_r).all(axis=1), m, steps, "a sensor position that is not finite",
+               lambda i: m.sensor_r[i].tolist())
+        _first(rec, M, ~((m.range_sigma_km > 0) | np.isposinf(m.range_sigma_km))
+               | ~(np.isfinite(m.bearing_sigma_rad) & (m.bearing_sigma_rad > 0)), m, steps,
+               "a sigma that is not > 0 (a range sigma may be inf: angles only)",
+               lambda i: f"range sigma {m.range_sigma_km[i]!r} km, bearing sigma {m.bearing_sigma_rad[i]!r} rad")
+        _first(rec, M, ~np.isin(m.object_ids, known), m, steps, "an object id the run does not have",
+               lambda i: int(m.object_ids[i]))
+        _first(rec, M, (m.cells < -1) | (m.cells >= N), m, steps, f"a cell outside the grid (0..{N - 1})",
+               lambda i: int(m.cells[i]))

@@ -20,11 +20,12 @@ from __future__ import annotations
 import itertools
 import math
 import tomllib
+import warnings
 from dataclasses import dataclass
 from typing import Any
 
 from ssa.errors import InputError
-from ssa.scenario import scenario_with
+from ssa.scenario import ScenarioWarning, scenario_with
 from ssa.scenario.overrides import parse_path
 
 #: top-level arrays of tables that ``<array>.count`` can truncate
@@ -193,8 +194,10 @@ def make_sweep(path: str, values, scenario) -> Sweep:
             raise InputError(f"sweep {path}: value {v!r} given twice")
         seen.add(key)
     sweep = Sweep(path, tuple(parsed))
-    for v in sweep.values:
-        apply_point(scenario, {path: v})  # raises InputError naming the path
+    with warnings.catch_warnings():  # each value alone, to name a bad one; its warnings belong to the whole points
+        warnings.simplefilter("ignore", ScenarioWarning)
+        for v in sweep.values:
+            apply_point(scenario, {path: v})  # raises InputError naming the path
     return sweep
 
 

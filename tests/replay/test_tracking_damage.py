@@ -49,7 +49,7 @@ CASES = {
     "covariance not positive definite": (lambda m: [_f8(s, "covariance", _neg) for s in m.sensors if s.track_ids],
                                          None, "not positive definite"),
     "state beyond any orbit": (lambda m: [_f8(s, "state", _huge) for s in m.sensors if s.track_ids], None,
-                               "state component beyond"),
+                               "a state that is not finite or beyond 1e+09"),
     "a track id twice": (lambda m: [_i4(s, "track_ids", 7) for s in m.sensors if len(s.track_ids) >= 8], None,
                          "a track id twice"),
     "unknown object": (lambda m: [_i4(s, "object_ids", 987654) for s in m.sensors if s.track_ids], None,
@@ -59,7 +59,7 @@ CASES = {
     "sensors swapped": (lambda m: m.sensors[0].__setattr__("id", m.sensors[1].id), None, "lists sensors"),
     "measurement kind 9": (None, lambda m: [_u1(s, "kind", 9) for s in m.sensors if s.kind], "a kind other than"),
     "measurement bearing nan": (None, lambda m: [_f8(s, "bearing_rad", _nan) for s in m.sensors if s.kind],
-                                "a bearing that is not finite"),
+                                "a bearing, or a measured range, that is not finite"),
     "measurement sensor position nan": (None, lambda m: [setattr(s, "x_km", float("nan")) for s in m.sensors],
                                         "sensor position that is not finite"),
     "measurements dropped": (None, "drop", "has no /ssa/measurements message"),
@@ -125,6 +125,8 @@ def test_damaged_tracking_topics_are_refused_alike(base, tmp_path, case):
         assert code == 2, (argv, err)
         assert "Traceback" not in err and err.strip().count("\n") == 0, err
         assert "damaged recording" in err and words in err, err
+        if case not in ("wrong step", "sensors swapped", "measurements dropped"):  # those name the step alone
+            assert " at step " in err and ", sensor " in err and "(got " in err, err  # where, and the value
         assert not any(p.exists() for p in outputs.values()), argv
 
 
