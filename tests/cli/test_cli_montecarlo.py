@@ -63,6 +63,20 @@ def test_failed_runs_exit_3_and_are_listed(tmp_path, capsys):
     assert (rec / f"small_p000_r0000_seed{run_seeds(1, 2)[0]}.mcap").is_file()
 
 
+def test_sweep_points_warnings_are_ssa_sim_warning_lines(tmp_path, capsys):
+    """A sweep point whose settings change nothing is warned of once, as ssa-sim run prints
+    a warning (one line, no source path); a value that is fine in some points is not warned
+    of on its own."""
+    argv = ["montecarlo", "leo-meo-mix", "--runs", "1", "--serial", "-q", "--duration", "120",
+            "--sweep", "tracking.enabled=false,true", "--sweep", "tracking.kappa=1,2", "-o", str(tmp_path / "m.csv")]
+    assert main(argv) == 0
+    err = capsys.readouterr().err.strip().splitlines()
+    warned = [line for line in err if line.startswith("ssa-sim: warning") or "Warning" in line or ".py:" in line]
+    assert warned == ["ssa-sim: warning: scenario builtin:leo-meo-mix after override tracking.enabled=false, "
+                      "tracking.kappa=2: tracking.kappa: set, but tracking is off (tracking.enabled = false): no "
+                      "effect"], err
+
+
 @pytest.mark.parametrize(
     "extra, field",
     [

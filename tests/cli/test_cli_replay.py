@@ -159,3 +159,14 @@ def _replay_commands(path: Path, tmp: Path) -> list[list[str]]:
 
 (test_mutated_recordings_exit_0_or_2_without_a_traceback,
  test_mutated_recordings_exit_0_or_2_without_a_traceback_many) = mutation_tests(_replay_commands)
+
+
+@pytest.mark.parametrize("option", ["--metrics-csv", "--csv"])
+@pytest.mark.parametrize("name, message", [("m.txt", "expected a file name ending in .csv"),
+                                           ("out/", "names a directory")])
+def test_csv_outputs_are_csv_file_names(recording, tmp_path, monkeypatch, option, name, message):
+    monkeypatch.chdir(tmp_path)
+    extra = ["--cell", "1"] if option == "--csv" else []
+    code, out, err = _run(["replay", str(recording), *extra, option, name])
+    assert code == 2 and f"{option}: {name!r}" in err and message in err and "Traceback" not in err, err
+    assert list(tmp_path.iterdir()) == []

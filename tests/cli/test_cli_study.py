@@ -61,12 +61,18 @@ def test_fixed_complete_variants(capsys):
         (["--policies", "fixed-x"], "--policies"),
         (["--policies", "sequential,sequential"], "--policies"),
         (["--markdown", "/nonexistent-dir/x.md"], "--markdown"),
+        (["--max-obs", "51"], "--max-obs must be an integer in 1..50"),
+        (["--csv", "out/"], "--csv: 'out/' names a directory"),
+        (["--csv", "x.txt"], "--csv: 'x.txt': expected a file name ending in .csv"),
+        (["--markdown", "x.txt"], "--markdown: 'x.txt': expected a file name ending in .md"),
     ],
 )
-def test_bad_values_exit_2_naming_the_field(extra, field, capsys):
+def test_bad_values_exit_2_naming_the_field(extra, field, capsys, tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
     assert main(["study", "seq-vs-fixed", "--runs", "1", "--steps", "10", *extra]) == 2
     err = capsys.readouterr().err
     assert field in err and "Traceback" not in err
+    assert list(tmp_path.iterdir()) == []  # nothing written (a name ending in / was written as a file before)
 
 
 def test_non_integer_runs_is_an_argparse_error():
