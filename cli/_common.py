@@ -70,3 +70,15 @@ def parse_sets(items) -> dict:
             value = text.strip()
         out[path.strip()] = value
     return out
+
+
+def print_scenario_warnings(caught) -> None:
+    """Print warnings recorded by ``warnings.catch_warnings(record=True)``: scenario warnings
+    as ``ssa-sim: warning: ...`` lines on stderr, any other as Python would show it."""
+    from ssa.scenario import ScenarioWarning
+
+    for w in caught:
+        if issubclass(w.category, ScenarioWarning):
+            print(f"ssa-sim: warning: {w.message}", file=sys.stderr)
+        else:  # not ours: shown as Python would
+            warnings.showwarning(w.message, w.category, w.filename, w.lineno)

@@ -16,7 +16,7 @@ import sys
 import warnings
 from pathlib import Path
 
-from cli._common import add_overwrite, as_flags
+from cli._common import add_overwrite, as_flags, print_scenario_warnings
 from ssa.errors import InputError
 from ssa.io.files import check_output_file
 
@@ -182,11 +182,7 @@ def run(args) -> int:
             plan = plan_study(scenario, args.runs, args.sweep, master_seed=args.seed,
                               common_seeds=not args.independent_seeds, record_dir=args.record_dir,
                               overwrite=args.overwrite, series_points=args.series_points if args.series else 0)
-    for w in caught:
-        if issubclass(w.category, ScenarioWarning):
-            print(f"ssa-sim: warning: {w.message}", file=sys.stderr)
-        else:  # not ours: shown as Python would
-            warnings.showwarning(w.message, w.category, w.filename, w.lineno)
+    print_scenario_warnings(caught)
     metrics = args.metric or list(DEFAULT_METRICS)
     unknown = [m for m in metrics if m not in plan.columns]
     if unknown:

@@ -3,10 +3,9 @@
 from __future__ import annotations
 
 import argparse
-import sys
 import warnings
 
-from cli._common import add_set, parse_sets
+from cli._common import add_set, parse_sets, print_scenario_warnings
 
 
 def register(sub: argparse._SubParsersAction) -> None:
@@ -28,9 +27,5 @@ def run(args) -> int:
         warnings.simplefilter("always", ScenarioWarning)
         scenario = scenario_with(load_scenario(args.scenario), parse_sets(args.set))
     print(describe(scenario))
-    for w in caught:
-        if issubclass(w.category, ScenarioWarning):
-            print(f"ssa-sim: warning: {w.message}", file=sys.stderr)
-        else:  # not ours: show it as Python would
-            warnings.showwarning(w.message, w.category, w.filename, w.lineno)
+    print_scenario_warnings(caught)
     return 0
