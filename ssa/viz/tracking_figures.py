@@ -317,7 +317,8 @@ def tracks_figure(rec, sensor_id=None, *, track_ids=None, n_tracks: int = 6, ax=
         error = err.error[sel].copy()
         other = rows.object_ids[sel] != oid
         error[other] = np.nan
-        note = f"; {int(other.sum())} steps labelled with other objects not drawn" if other.any() else ""
+        n_other = int(other.sum())
+        note = f"; {n_other} step{'s' if n_other != 1 else ''} labelled with other objects not drawn" if n_other else ""
         panels.append({"label": f"track {tid} of V{int(rows.sensor_ids[sel][0])} on O{oid} ({cls}){note}",
                        "track_id": tid, "t_s": rows.t_s[sel], "error": error, "bound": err.bound_xy[sel],
                        "confirmed_s": float(conf[0]) if conf.size else None})
