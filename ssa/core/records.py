@@ -62,7 +62,8 @@ class RunInfo:
 
 @dataclass(frozen=True)
 class SensorStep:
-    """What one sensor did and knows at one step (cells are int64 arrays)."""
+    """What one sensor did and knows at one step (cells: integer arrays, any int dtype; the
+    simulator gives the recording's int32 for changed and decided cells)."""
 
     field_of_regard: np.ndarray  # cells in the field of regard at this step
     observed: np.ndarray  # cells observed by this sensor at this step (own observations)

@@ -60,16 +60,32 @@ _Metrics, _SensorMetrics = MESSAGES["Metrics"], MESSAGES["SensorMetrics"]
 _OPEN_TARGETS: set[Path] = set()
 
 
+_I4, _U1, _F8 = np.dtype("<i4"), np.dtype("u1"), np.dtype("<f8")
+_METRIC_FIELDS = ("J", "c_obs", "n_obs_step", "n_obs_total", "n_fused_step", "n_decided", "missed", "false",
+                  "misclassified")
+
+
+def _shape(a) -> tuple:
+    """np.shape, without its call overhead for an ndarray (the writer checks many a step)."""
+    return a.shape if type(a) is np.ndarray else np.shape(a)
+
+
 def _i4(a) -> bytes:
-    return np.asarray(a).astype("<i4", copy=False).tobytes()
+    if type(a) is np.ndarray and a.dtype is _I4:  # what the loop gives: no conversion
+        return a.tobytes()
+    return np.asarray(a).astype(_I4, copy=False).tobytes()
 
 
 def _u1(a) -> bytes:
-    return np.asarray(a).astype("u1", copy=False).tobytes()
+    if type(a) is np.ndarray and a.dtype is _U1:
+        return a.tobytes()
+    return np.asarray(a).astype(_U1, copy=False).tobytes()
 
 
 def _f8(a) -> bytes:
-    return np.asarray(a).astype("<f8", copy=False).tobytes()
+    if type(a) is np.ndarray and a.dtype is _F8:
+        return a.tobytes()
+    return np.asarray(a).astype(_F8, copy=False).tobytes()
 
 
 def _grid_shape(r_inner: np.ndarray, theta_start: np.ndarray) -> tuple[int, int]:
@@ -270,9 +286,10 @@ class Recorder:
             raise ValueError(f"rec.t_s: {rec.t_s!r}; expected a finite time >= 0 [s]")
         if self._last_t is not None and t_s < self._last_t:
             raise ValueError(f"rec.t_s: {t_s!r}; expected >= the previous step's {self._last_t}")
-        if len(rec.sensors) != S or not np.array_equal(rec.sensor_ids, self._sensor_ids):
+        ids = self._sensor_ids_list
+        if len(rec.sensors) != S or np.asarray(rec.sensor_ids).tolist() != ids:
             raise ValueError(f"rec.sensor_ids: {np.asarray(rec.sensor_ids).tolist()} with {len(rec.sensors)} "
-                             f"SensorStep; expected the run's sensors {self._sensor_ids_list} in that order")
+                             f"SensorStep; expected the run's sensors {ids} in that order")
         if rec.sensor_r.shape != (S, 2) or rec.sensor_v.shape != (S, 2):
             raise ValueError(f"rec.sensor_r/sensor_v: shapes {rec.sensor_r.shape}, {rec.sensor_v.shape}; "
                              f"expected ({S}, 2)")
@@ -283,51 +300,56 @@ class Recorder:
         links = np.asarray(rec.links)
         if links.ndim != 2 or links.shape[1] != 2:
             raise ValueError(f"rec.links: shape {links.shape}; expected (P, 2) pairs of sensor ids")
-        for i, ss in enumerate(rec.sensors):
-            m = len(ss.changed_cells)
-            if len(ss.values) != len(ss.observed):
-                raise ValueError(f"rec.sensors[{i}].values: length {len(ss.values)}; expected len(observed) = "
-                                 f"{len(ss.observed)}")
-            if np.shape(ss.changed_probs) != (m, K):
-                raise ValueError(f"rec.sensors[{i}].changed_probs: shape {np.shape(ss.changed_probs)}; expected "
-                                 f"(len(changed_cells), K) = ({m}, {K})")
-            if len(ss.decisions) != len(ss.decided_cells):
-                raise ValueError(f"rec.sensors[{i}].decisions: length {len(ss.decisions)}; expected "
-                                 f"len(decided_cells) = {len(ss.decided_cells)}")
         mt = rec.metrics
-        for name in ("J", "c_obs", "n_obs_step", "n_obs_total", "n_fused_step", "n_decided", "missed", "false",
-                     "misclassified"):
-            if np.shape(getattr(mt, name)) != (S,):
+        for name in _METRIC_FIELDS:
+            if _shape(getattr(mt, name)) != (S,):
                 raise ValueError(f"rec.metrics.{name}: shape {np.shape(getattr(mt, name))}; expected ({S},)")
         keyframe = rec.beliefs is not None
         if self.keyframe_due(step) and not keyframe:
             raise ValueError(f"rec.beliefs: None at keyframe step {step}; expected the full maps "
                              f"({S}, {self._N}, {K})")
-        if keyframe and np.shape(rec.beliefs) != (S, self._N, K):
-            raise ValueError(f"rec.beliefs: shape {np.shape(rec.beliefs)}; expected ({S}, {self._N}, {K})")
+        beliefs = np.asarray(rec.beliefs) if keyframe else None
+        if keyframe and beliefs.shape != (S, self._N, K):
+            raise ValueError(f"rec.beliefs: shape {beliefs.shape}; expected ({S}, {self._N}, {K})")
+
+        # the three per-sensor topics in one pass over the sensors (checked as they go:
+        # nothing is added to the file before every check has passed)
+        sensors_msg = _Sensors(step=step, t_s=t_s)
+        belief_msg = _Belief(step=step, t_s=t_s, keyframe=keyframe, n_states=K)
+        decisions_msg = _Decisions(step=step, t_s=t_s)
+        add_state, add_belief, add_decisions = sensors_msg.sensors.add, belief_msg.sensors.add, decisions_msg.sensors.add
+        for i, (sid, kind, (x, y), (vx, vy), ss) in enumerate(zip(ids, self._kinds, rec.sensor_r.tolist(),
+                                                                  rec.sensor_v.tolist(), rec.sensors)):
+            m = len(ss.changed_cells)
+            if len(ss.values) != len(ss.observed):
+                raise ValueError(f"rec.sensors[{i}].values: length {len(ss.values)}; expected len(observed) = "
+                                 f"{len(ss.observed)}")
+            if _shape(ss.changed_probs) != (m, K):
+                raise ValueError(f"rec.sensors[{i}].changed_probs: shape {np.shape(ss.changed_probs)}; expected "
+                                 f"(len(changed_cells), K) = ({m}, {K})")
+            if len(ss.decisions) != len(ss.decided_cells):
+                raise ValueError(f"rec.sensors[{i}].decisions: length {len(ss.decisions)}; expected "
+                                 f"len(decided_cells) = {len(ss.decided_cells)}")
+            add_state(id=sid, kind=kind, x_km=x, y_km=y, vx_km_s=vx, vy_km_s=vy,
+                      field_of_regard=_i4(ss.field_of_regard), observed=_i4(ss.observed), values=_u1(ss.values))
+            add_belief(id=sid, changed_cells=_i4(ss.changed_cells), changed_probabilities=_f8(ss.changed_probs),
+                       probabilities=_f8(beliefs[i]) if keyframe else b"")
+            add_decisions(id=sid, cells=_i4(ss.decided_cells), decisions=_u1(ss.decisions))
 
         log_time = self._epoch_ns + round(t_s * 1e9)
-        ids = self._sensor_ids_list
         payloads = [
             ("/ssa/truth", self._truth(rec, t_s)),
-            ("/ssa/sensors", self._sensors(rec, t_s, ids)),
+            ("/ssa/sensors", sensors_msg.SerializeToString(deterministic=True)),
             ("/ssa/links", _Links(step=step, t_s=t_s, a=_i4(links[:, 0]), b=_i4(links[:, 1]))
              .SerializeToString(deterministic=True)),
-            ("/ssa/belief", _Belief(step=step, t_s=t_s, keyframe=keyframe, n_states=K, sensors=[
-                _SensorBelief(id=ids[i], changed_cells=_i4(ss.changed_cells),
-                              changed_probabilities=_f8(ss.changed_probs),
-                              probabilities=_f8(np.asarray(rec.beliefs)[i]) if keyframe else b"")
-                for i, ss in enumerate(rec.sensors)]).SerializeToString(deterministic=True)),
+            ("/ssa/belief", belief_msg.SerializeToString(deterministic=True)),
         ]
         if keyframe:
-            beliefs = np.asarray(rec.beliefs)
             payloads.append(("/ssa/belief_keyframe", _BeliefKeyframe(
                 step=step, t_s=t_s, n_cells=self._N, n_states=K,
                 sensors=[_SensorMap(id=ids[i], probabilities=_f8(beliefs[i])) for i in range(S)])
                 .SerializeToString(deterministic=True)))
-        payloads.append(("/ssa/decisions", _Decisions(step=step, t_s=t_s, sensors=[
-            _SensorDecisions(id=ids[i], cells=_i4(ss.decided_cells), decisions=_u1(ss.decisions))
-            for i, ss in enumerate(rec.sensors)]).SerializeToString(deterministic=True)))
+        payloads.append(("/ssa/decisions", decisions_msg.SerializeToString(deterministic=True)))
         payloads.append(("/ssa/metrics", self._metrics(rec, t_s, ids)))
         if self._tracking:
             from ssa.io.tracking_messages import measurements_payload, tracks_payload
@@ -357,15 +379,6 @@ class Recorder:
                                                     rec.object_r.tolist(), rec.object_v.tolist(),
                                                     np.asarray(rec.object_cells).tolist()):
             add(id=oid, label=lab, x_km=x, y_km=y, vx_km_s=vx, vy_km_s=vy, cell=cell)
-        return msg.SerializeToString(deterministic=True)
-
-    def _sensors(self, rec: StepRecord, t_s: float, ids: list[int]) -> bytes:
-        msg = _Sensors(step=rec.step, t_s=t_s)
-        add = msg.sensors.add
-        for sid, kind, (x, y), (vx, vy), ss in zip(ids, self._kinds, rec.sensor_r.tolist(), rec.sensor_v.tolist(),
-                                                   rec.sensors):
-            add(id=sid, kind=kind, x_km=x, y_km=y, vx_km_s=vx, vy_km_s=vy, field_of_regard=_i4(ss.field_of_regard),
-                observed=_i4(ss.observed), values=_u1(ss.values))
         return msg.SerializeToString(deterministic=True)
 
     def _metrics(self, rec: StepRecord, t_s: float, ids: list[int]) -> bytes:

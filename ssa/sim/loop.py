@@ -138,7 +138,11 @@ class Simulation:
         _, group_of = np.unique(lik, axis=0, return_inverse=True)
         self._group_of = group_of.reshape(-1)
         self._lik_groups = [np.flatnonzero(self._group_of == g) for g in range(self._group_of.max() + 1)]
-        self._upper = np.triu(np.ones((S, S), dtype=bool), 1)  # each linked pair once, first < second
+        # each possible linked pair once, first < second (row-major), and its sensor ids
+        self._pair_rows, self._pair_cols = np.triu_indices(S, 1)
+        self._pair_ids = np.stack([world.sensors.ids[self._pair_rows], world.sensors.ids[self._pair_cols]],
+                                  axis=1).astype(np.int32).reshape(-1, 2)
+        self._row_starts = np.arange(S + 1) * N  # flat row of each sensor's first cell, and the end
         # the sensors' limits and the cell centroids, validated and laid out once for every step
         sn = world.sensors
         self._fov = FieldOfRegard(S, sn.max_range, sn.max_half_angle, sn.occulting_radius, points=grid.centroids)
@@ -355,30 +359,29 @@ class Simulation:
         )
 
     def _sensor_steps(self, fov_cells: list, obs_cells: list, obs_values: list, touched: np.ndarray) -> list:
-        """Stage 11: the per-sensor part of the record (changed cells as deltas, decided cells)."""
-        S, N, K = self.S, self.N, self.K
-        touched_s = touched // N
-        bounds = np.searchsorted(touched_s, np.arange(S + 1))
+        """Stage 11: the per-sensor part of the record (changed cells as deltas, decided cells).
+
+        ``touched`` (sorted flat rows) and the decided rows are split by sensor once, in the
+        recording's dtypes (int32 cells, uint8 decisions); each sensor's arrays are views.
+        """
+        N, K = self.N, self.K
+        starts = self._row_starts
+        bounds = np.searchsorted(touched, starts).tolist()
         probs_touched = probabilities(self.logp[touched]) if len(touched) else np.empty((0, K))
+        changed_local = (touched % N).astype(np.int32)  # the recording's dtypes, converted once
         dec_flat = np.flatnonzero(self.decided)  # sorted: sensor-major
-        dec_bounds = np.searchsorted(dec_flat, np.arange(S + 1) * N)
-        dec_all = self.decision.reshape(-1)[dec_flat]
-        sensors = []
-        for s in range(S):
-            lo, hi = bounds[s], bounds[s + 1]
-            dlo, dhi = dec_bounds[s], dec_bounds[s + 1]
-            sensors.append(SensorStep(
-                field_of_regard=fov_cells[s], observed=obs_cells[s], values=obs_values[s],
-                changed_cells=touched[lo:hi] - s * N, changed_probs=probs_touched[lo:hi],
-                decided_cells=dec_flat[dlo:dhi] - s * N, decisions=dec_all[dlo:dhi],
-            ))
-        return sensors
+        dec_bounds = np.searchsorted(dec_flat, starts).tolist()
+        dec_all = self.decision.reshape(-1)[dec_flat].astype(np.uint8)
+        dec_local = (dec_flat % N).astype(np.int32)
+        return [SensorStep(field_of_regard=fov, observed=obs, values=val,
+                           changed_cells=changed_local[lo:hi], changed_probs=probs_touched[lo:hi],
+                           decided_cells=dec_local[dlo:dhi], decisions=dec_all[dlo:dhi])
+                for fov, obs, val, lo, hi, dlo, dhi in zip(fov_cells, obs_cells, obs_values, bounds, bounds[1:],
+                                                            dec_bounds, dec_bounds[1:])]
 
     def _linked_pairs(self, links: np.ndarray) -> np.ndarray:
-        """(P, 2) linked pairs of sensor ids, first < second."""
-        iu, ju = np.nonzero(links & self._upper)
-        ids = self.world.sensors.ids
-        return np.stack([ids[iu], ids[ju]], axis=1) if len(iu) else np.empty((0, 2), dtype=np.int64)
+        """(P, 2) int32 linked pairs of sensor ids, first < second, in row-major order."""
+        return self._pair_ids[links[self._pair_rows, self._pair_cols]]
 
     def outcomes(self) -> list[ObjectOutcome]:
         """Per object: first view and first correct decision so far (``ssa.core.outcomes``)."""
