@@ -162,7 +162,7 @@ def run(quick: bool) -> list[Result]:
     _run_sbss(60.0, True, duration=3600.0)  # and the recorder (protobuf classes, mcap, zstd)
     for step in (60.0,) if quick else (60.0, 10.0):
         # interleaved, best of a few rounds: single runs swing by +-30 % on a shared machine
-        rounds = 3 if step == 60.0 else 1
+        rounds = 3 if step == 60.0 else 2  # the 10 s ratio sits near its goal: one round is too noisy
         plain = rec = float("inf")
         for _ in range(rounds):
             p, n = _run_sbss(step, False)
