@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 
 from cli._common import add_overwrite
 
@@ -28,6 +29,9 @@ def run(args) -> int:
     from ssa.viz.foxglove import export_foxglove
 
     res = export_foxglove(args.input, args.output, overwrite=args.overwrite)
+    if res.truncated:  # a warning, so shown under --quiet too (as the other readers show it)
+        print(f"ssa-sim: warning: {args.input}: truncated recording (no summary or footer: a killed run?); "
+              f"exported its {res.steps} complete steps", file=sys.stderr)
     if not args.quiet:
         extra = sum(res.foxglove_messages.values())
         print(f"wrote {res.path}: {res.copied_messages} original messages, {extra} Foxglove messages, "

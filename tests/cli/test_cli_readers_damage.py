@@ -148,6 +148,8 @@ def test_files_cut_after_a_chunk(tiny_recording, tmp_path, n_chunks):
     assert "truncated" in got["replay"][1]
     if got["replay"][0] == 0:
         assert got["report"][0] == 0, got["report"]
+    if got["export-foxglove"][0] == 0:  # run with -q: the warning is still shown
+        assert "ssa-sim: warning: " in got["export-foxglove"][1] and "truncated" in got["export-foxglove"][1], got
 
 
 def test_report_of_a_recording_without_a_complete_step(tmp_path):
