@@ -183,6 +183,9 @@ def _message(err: dict) -> str:
         return f"expected at least {ctx.get('min_length')} item(s), found {ctx.get('actual_length')}"
     if kind == "too_long":
         return f"expected at most {ctx.get('max_length')} item(s), found {ctx.get('actual_length')}"
+    if kind == "string_too_short":
+        n = ctx.get("min_length")
+        return "expected a non-empty text" if n == 1 else f"expected a text of at least {n} characters"
     if kind == "literal_error":
         return f"expected one of {ctx.get('expected')}"
     if kind == "union_tag_invalid":

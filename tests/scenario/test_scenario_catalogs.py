@@ -86,6 +86,7 @@ def test_empty_selection_is_a_warning():
     ('labels = [{ pattern = "DEB", label = "X" }]', "catalogs[0].labels[0].label: expected one of 'F' or 'G'"),
     ('labels = [{ pattern = "(", label = "F" }]', "catalogs[0].labels[0].pattern: not a valid regular expression"),
     ('labels = [{ pattern = "DEB" }]', "catalogs[0].labels[0].label: missing required field"),
+    ('labels = [{ pattern = "", label = "F" }]', "catalogs[0].labels[0].pattern: expected a non-empty text"),
     ('default_label = "debris"', "catalogs[0].default_label: expected one of 'F' or 'G'"),
     ('name = "[unclosed"', "catalogs[0].name: not a valid regular expression"),
     ('norad_ids = []', "catalogs[0].norad_ids: expected at least 1 item"),
@@ -98,6 +99,11 @@ def test_empty_selection_is_a_warning():
 def test_field_errors_name_the_path(body, expected):
     found = problems(with_catalog(body))
     assert any(expected in p for p in found), found
+
+
+def test_an_empty_path_is_named_in_plain_words():
+    found = problems(with_catalog(path=""))
+    assert "catalogs[0].path: expected a non-empty text (got '')" in found, found
 
 
 def test_path_relative_to_the_scenario_file_then_the_data_package(tmp_path):
