@@ -69,10 +69,10 @@ def run(args) -> int:
     try:
         if animate:
             if args.figure != "map":
-                raise InputError(f"--output: {str(out)!r}: animations (.gif, .mp4) are for --figure map only")
+                raise InputError(f"--output: {args.output!r}: animations (.gif, .mp4) are for --figure map only")
             plots.animation_writer(out)
         else:
-            plots.figure_format(out)
+            plots.figure_format(args.output)  # as typed: Path("") would show as '.'
     except ValueError as exc:
         raise _input_error(exc) from None
     if args.frames is not None and not animate:

@@ -43,12 +43,11 @@ SAVE_FORMATS = ("png", "svg", "pdf")
 def _check_step(rec, step) -> int:
     if isinstance(step, bool) or not isinstance(step, (int, np.integer)):
         raise ValueError(f"step: {step!r}; expected an integer step index")
-    step = int(step)
-    if step < 0:
-        step += rec.n_steps
-    if not 0 <= step < rec.n_steps:
-        raise ValueError(f"step: {step!r} is out of range; the recording has steps 0..{rec.n_steps - 1}")
-    return step
+    given, n = int(step), rec.n_steps
+    if not -n <= given < n:
+        where = f"steps 0..{n - 1} (or -{n}..-1 from the end)" if n else "no step"
+        raise ValueError(f"step: {given} is out of range; the recording has {where}")
+    return given + n if given < 0 else given
 
 
 def _step_number(rec, index: int) -> int:

@@ -299,6 +299,8 @@ def tracks_figure(rec, sensor_id=None, *, track_ids=None, n_tracks: int = 6, ax=
     on distinct objects, of ``sensor_id``'s tracks if given), one panel each."""
     from ssa.replay.tracking import track_errors
 
+    if isinstance(n_tracks, bool) or not isinstance(n_tracks, (int, np.integer)) or n_tracks < 1:
+        raise ValueError(f"n_tracks: {n_tracks!r}; expected an integer >= 1 (panels to draw)")
     err = track_errors(rec)
     sids = None if sensor_id is None else _sensor_filter(rec, sensor_id)
     chosen = pick_tracks(err, n_tracks, sids) if track_ids is None else [int(t) for t in track_ids]

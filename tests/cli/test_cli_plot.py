@@ -85,11 +85,27 @@ def test_bad_arguments_exit_2_naming_the_field_and_leave_no_file(recording, tmp_
     assert list(tmp_path.iterdir()) == []
 
 
+@pytest.mark.parametrize("step", ["-9999", "9999"])
+def test_a_step_out_of_range_is_quoted_as_typed(recording, tmp_path, capsys, step):
+    from ssa.replay import open_recording
+
+    with open_recording(recording) as rec:
+        n = rec.n_steps
+    assert _rc(["plot", str(recording), "--figure", "architecture", "--step", step, "-o", str(tmp_path / "a.png")]) == 2
+    err = capsys.readouterr().err
+    assert f"--step: {step} is out of range; the recording has steps 0..{n - 1} (or -{n}..-1 from the end)" in err
+
+
 @pytest.mark.parametrize("name", ["out.jpg", "out", "nodir/out.png"])
 def test_bad_output_paths_exit_2(recording, tmp_path, capsys, name):
     assert main(["plot", str(recording), "--figure", "metrics", "-o", str(tmp_path / name)]) == 2
     assert "--output" in capsys.readouterr().err
     assert list(tmp_path.iterdir()) == []
+
+
+def test_an_empty_output_name_is_quoted_as_typed(recording, capsys):
+    assert main(["plot", str(recording), "--figure", "metrics", "-o", ""]) == 2
+    assert "--output: ''; expected a file name ending in" in capsys.readouterr().err
 
 
 def test_map_animation_as_gif(recording, tmp_path, capsys):

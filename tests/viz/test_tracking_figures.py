@@ -82,6 +82,12 @@ def test_track_error_panels_are_the_query_values(rec):
     assert all(" of V4 on " in a.get_title(loc="left") for a in _visible(only))
 
 
+@pytest.mark.parametrize("n", [0, -1, 2.0, True])
+def test_tracks_figure_refuses_a_bad_number_of_panels(rec, n):
+    with pytest.raises(ValueError, match=r"^n_tracks: .*expected an integer >= 1"):
+        tf.tracks_figure(rec, n_tracks=n)
+
+
 def test_nees_figure_draws_the_mean_and_its_band(rec):
     ne = trk.nees(rec)
     fig = plots.render(rec, "nees")
