@@ -59,15 +59,19 @@ def parse_sets(items) -> dict:
     """``["a.b=1", ...]`` -> ``{"a.b": 1, ...}``, each value read as a TOML value."""
     import tomllib
 
+    from ssa.scenario.toml_read import read_toml_value
+
     out = {}
     for item in items:
         path, sep, text = item.partition("=")
         if not sep or not path.strip():
             raise InputError(f"--set: {item!r}: expected PATH=VALUE, e.g. tracking.enabled=true")
         try:
-            value = tomllib.loads(f"v = {text.strip()}")["v"]
+            value = read_toml_value(text.strip())
         except tomllib.TOMLDecodeError:
             value = text.strip()
+        except ValueError as exc:  # a number out of float64's range
+            raise InputError(f"--set: {item!r}: {exc}") from None
         out[path.strip()] = value
     return out
 

@@ -11,6 +11,7 @@ from pathlib import Path
 from ssa.scenario._problems import ScenarioError, ScenarioWarning
 from ssa.scenario.limits import MAX_FILE_BYTES, MAX_NESTING, format_bytes
 from ssa.scenario.model import Scenario, validate_data
+from ssa.scenario.toml_read import NumberRangeError, line_of, read_toml
 
 DEFAULT_BUILTIN = "sbss-paper"
 
@@ -38,9 +39,12 @@ def parse_scenario(text: str, source: str = "<string>") -> Scenario:
         raise ScenarioError(f"invalid scenario {source}: the text starts with a UTF-8 byte order mark (BOM, "
                             "bytes EF BB BF), which TOML does not allow; save the file as UTF-8 without a BOM")
     try:
-        data = tomllib.loads(text)
+        data = read_toml(text)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(f"invalid scenario {source}: TOML syntax error: {exc}") from None
+    except NumberRangeError as exc:
+        n = line_of(text, exc.literal)
+        raise ScenarioError(f"invalid scenario {source}: {exc}" + (f" (line {n})" if n else "")) from None
     except RecursionError:
         raise ScenarioError(f"invalid scenario {source}: arrays or inline tables nested too deeply for the TOML "
                             f"reader{_deep_line(text)} (a scenario needs at most 5 levels)") from None

@@ -27,6 +27,7 @@ from typing import Any
 from ssa.errors import InputError
 from ssa.scenario import ScenarioWarning, scenario_with
 from ssa.scenario.overrides import parse_path
+from ssa.scenario.toml_read import read_toml_value, toml_float
 
 #: top-level arrays of tables that ``<array>.count`` can truncate
 COUNTABLE = ("sensors", "objects", "populations")
@@ -98,9 +99,11 @@ def _current_value(data: Any, parts: list) -> Any:
 
 def _toml_value(text: str) -> Any:
     try:
-        return tomllib.loads(f"v = {text}")["v"]
+        return read_toml_value(text)
     except tomllib.TOMLDecodeError:
         return _MISSING
+    except ValueError as exc:  # a number out of float64's range
+        raise InputError(f"sweep value {text!r}: {exc}") from None
 
 
 def _parse_int(text: str) -> int | None:
@@ -137,9 +140,13 @@ def parse_value(text: str, current: Any, path: str) -> Any:
         return v
     if isinstance(current, float):
         try:
-            return float(t)
+            x = float(t)
         except ValueError:
             raise InputError(f"sweep {path}: {t!r}: expected a number (the type of {path}, now {current!r})") from None
+        try:
+            return toml_float(t) if math.isinf(x) or x == 0.0 else x
+        except ValueError as exc:  # out of float64's range
+            raise InputError(f"sweep {path}: {exc}") from None
     if isinstance(current, str):
         if len(t) >= 2 and t[0] == t[-1] and t[0] in "\"'":
             return t[1:-1]
