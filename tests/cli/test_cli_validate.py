@@ -195,3 +195,15 @@ def test_scenarios_show_subprocess_roundtrip(tmp_path):
     assert _cli("validate", str(f)).returncode == 0
     bad = _cli("scenarios", "show", "nope")
     assert bad.returncode == 2 and "Traceback" not in bad.stderr
+
+
+def test_the_validate_example_of_docs_scenario_md_is_what_validate_prints(tmp_path, capsys, monkeypatch):
+    """docs/scenario.md's console block: the lines after ``$ ssa-sim validate my.toml`` are its output."""
+    doc = (Path(__file__).resolve().parents[2] / "docs" / "scenario.md").read_text(encoding="utf-8")
+    block = doc.split("```console\n", 1)[1].split("```", 1)[0].splitlines()
+    shown = block[block.index("$ ssa-sim validate my.toml") + 1:]
+    monkeypatch.chdir(tmp_path)
+    assert main(["scenarios", "show", "sbss-paper"]) == 0
+    (tmp_path / "my.toml").write_text(capsys.readouterr().out, encoding="utf-8")
+    assert main(["validate", "my.toml"]) == 0
+    assert capsys.readouterr().out.splitlines() == shown
