@@ -158,6 +158,9 @@ def plan_study(scenario, runs: int, sweeps: Sequence[Sweep | str] = (), *, maste
             columns.setdefault(c, None)
     if record_dir is not None:
         record_dir = Path(record_dir)
+        if not record_dir.exists():
+            raise InputError(f"record_dir: {str(record_dir)!r} does not exist; expected an existing directory "
+                             "(create it first)")
         if not record_dir.is_dir():
             raise InputError(f"record_dir: {str(record_dir)!r} is not a directory")
         if not os.access(record_dir, os.W_OK):

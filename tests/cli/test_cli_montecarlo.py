@@ -97,7 +97,7 @@ def test_sweep_points_warnings_are_ssa_sim_warning_lines(tmp_path, capsys):
         (["-o", "{tmp}"], "--output"),
         (["--plot", "{tmp}/p.gif"], "--plot"),
         (["-o", "{tmp}/a.csv", "--summary", "{tmp}/a.csv"], "distinct"),
-        (["--record-dir", "{tmp}/missing"], "--record-dir"),
+        (["--record-dir", "{tmp}/missing"], "missing' does not exist; expected an existing directory"),
         (["--duration", "-5"], "simulation.duration_s"),
         (["--series-points", "0"], "--series-points"),
     ],
