@@ -33,15 +33,23 @@ def record_world(world: World, run, path, *, progress: bool = False, should_stop
 
 
 def run_scenario(scenario, *, record=None, progress: bool = False, should_stop=None,
-                 command_line: str = "ssa.simulate()") -> SimulationResult:
+                 command_line: str = "ssa.simulate()", overwrite: bool = False) -> SimulationResult:
     """Run a scenario (a ``Scenario``, a path or built-in name, or a built ``World``).
 
-    ``record``: None, a path for a new MCAP recording (see :func:`record_world`), or an
-    open :class:`~ssa.io.writer.Recorder` (the caller closes it). Returns a
-    :class:`~ssa.sim.loop.SimulationResult`. Memory is flat in duration: no per-step
-    maps are kept.
+    ``record``: None, a path for a new MCAP recording (see :func:`record_world`; a name
+    ending in .mcap, not an existing file unless ``overwrite``: ``InputError`` naming
+    ``record`` before the run starts), or an open :class:`~ssa.io.writer.Recorder` (the
+    caller closes it). Returns a :class:`~ssa.sim.loop.SimulationResult`. Memory is flat
+    in duration: no per-step maps are kept.
     """
     from ssa.io.writer import Recorder  # here: an unrecorded run never loads the writer
+
+    if record is not None and not isinstance(record, Recorder):
+        from ssa.io.files import check_output_file
+
+        inputs = (scenario,) if isinstance(scenario, (str, os.PathLike)) and os.path.exists(scenario) else ()
+        record = check_output_file(record, "record", suffixes=(".mcap",), writable=False, inputs=inputs,
+                                   overwrite=overwrite)
 
     if isinstance(scenario, World):
         if record is not None and not isinstance(record, Recorder):

@@ -237,6 +237,22 @@ def test_facade_load_and_simulate_to_a_recording(tmp_path):
     np.testing.assert_array_equal(res.metrics["n_obs_total"], again.metrics["n_obs_total"])
 
 
+def test_facade_refuses_an_existing_recording_or_another_extension_before_running(tmp_path):
+    import ssa
+    from ssa.errors import InputError
+
+    scenario = ssa.load_scenario(DATA / "scenario_small.toml")
+    old = tmp_path / "old.mcap"
+    old.write_bytes(b"a user's recording")
+    with pytest.raises(InputError, match=r"^record: .*old.mcap' exists"):
+        ssa.simulate(scenario, record=old)
+    with pytest.raises(InputError, match=r"^record: .*run.txt': expected a file name ending in .mcap"):
+        ssa.simulate(scenario, record=tmp_path / "run.txt")
+    assert old.read_bytes() == b"a user's recording" and sorted(p.name for p in tmp_path.iterdir()) == ["old.mcap"]
+    ssa.simulate(scenario, record=old, overwrite=True)
+    assert old.read_bytes()[:8] == b"\x89MCAP0\r\n"
+
+
 def test_occlusion_off_sees_behind_the_earth(small_world):
     """A sensor with occlusion off (radius 0) sees a superset of its occluded field of regard."""
     world, _ = small_world
