@@ -76,6 +76,21 @@ def parse_sets(items) -> dict:
     return out
 
 
+def refuse_flag_and_set(sets: dict, flags: dict) -> None:
+    """InputError if a flag given (``flags``: flag -> (value or None, the scenario paths it
+    sets)) also comes as a ``--set`` of one of its paths: one of the two would be lost."""
+    from ssa.scenario.overrides import parse_path
+
+    for flag, (value, paths) in flags.items():
+        if value is None:
+            continue
+        mine = [parse_path(p) for p in paths]
+        for path in sets:
+            if parse_path(path) in mine:
+                raise InputError(f"{flag}: {value:g} and --set {path}={sets[path]!r} set the same value of "
+                                 "the run; give one of them")
+
+
 def print_scenario_warnings(caught) -> None:
     """Print warnings recorded by ``warnings.catch_warnings(record=True)``: scenario warnings
     as ``ssa-sim: warning: ...`` lines on stderr, any other as Python would show it."""

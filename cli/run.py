@@ -10,7 +10,7 @@ import threading
 import warnings
 from pathlib import Path
 
-from cli._common import add_overwrite, add_set, parse_sets
+from cli._common import add_overwrite, add_set, parse_sets, refuse_flag_and_set
 from ssa.errors import InputError
 from ssa.io.files import check_output_file
 
@@ -82,7 +82,12 @@ def run(args) -> int:
         warnings.simplefilter("always")
         source = args.builtin or args.scenario or DEFAULT_SCENARIO
         scenario = load_scenario(source)
-        scenario = scenario_with(scenario, parse_sets(args.set))
+        sets = parse_sets(args.set)
+        refuse_flag_and_set(sets, {"--duration": (args.duration, ("simulation.duration_s",
+                                                                  "simulation.duration_sidereal_days")),
+                                   "--step": (args.step, ("simulation.step_s",)),
+                                   "--seed": (args.seed, ("simulation.seed",))})
+        scenario = scenario_with(scenario, sets)
         scenario = scenario.with_overrides(duration_s=args.duration, step_s=args.step, seed=args.seed)
     for w in caught:
         print(f"ssa-sim: warning: {w.message}", file=sys.stderr)

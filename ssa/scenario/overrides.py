@@ -5,7 +5,7 @@ replaces values in the scenario's data and validates the result again, so an ove
 that breaks a rule (a step longer than the duration, say) is reported like a bad file.
 Setting one member of a group of alternatives (duration_s / duration_sidereal_days;
 nu_deg / M_deg / longitude_deg; longitude_deg / site; n_rings / ring_edges_km; matrix / beta_diag + nu)
-drops the other members given in the same table.
+drops the other members given in the same table; two members in one call are refused.
 """
 
 from __future__ import annotations
@@ -100,6 +100,23 @@ def _set(data: dict, parts: list[str | int], value: Any, path: str) -> None:
     node[last] = value
 
 
+def _refuse_alternatives(paths: list[str]) -> None:
+    """ScenarioError if two of ``paths`` set alternatives of one table (e.g. duration_s and
+    duration_sidereal_days): setting one drops the other, so one of them would be lost."""
+    seen: dict[tuple, str] = {}
+    for path in paths:
+        parts = parse_path(path)
+        if not parts or isinstance(parts[-1], int):
+            continue
+        for group in _ALTERNATIVES + [("ring_edges_km", "r_min_km"), ("ring_edges_km", "r_max_km")]:
+            if parts[-1] in group:
+                key = (tuple(parts[:-1]), group)
+                if key in seen and parse_path(seen[key])[-1] != parts[-1]:
+                    raise ScenarioError(f"override paths {seen[key]!r} and {path!r}: alternatives (setting one "
+                                        "drops the other); give one of them")
+                seen.setdefault(key, path)
+
+
 def apply_overrides(data: dict, overrides: Mapping[str, Any]) -> dict:
     """Set each dotted path of ``overrides`` in ``data`` (a scenario's dumped dict), in place.
 
@@ -107,6 +124,7 @@ def apply_overrides(data: dict, overrides: Mapping[str, Any]) -> dict:
     the data raises ``ScenarioError`` naming it; validation is the caller's
     (:func:`ssa.scenario.scenario_with`).
     """
+    _refuse_alternatives(list(overrides))
     applied = {}
     for path, value in overrides.items():
         if isinstance(value, (dict, list, tuple)) and too_deep(value, MAX_NESTING - len(parse_path(path))) is not None:

@@ -30,6 +30,25 @@ def test_bad_set_exits_2_naming_it(item, words, tmp_path, capsys, monkeypatch):
     assert not list(tmp_path.iterdir())  # nothing written
 
 
+@pytest.mark.parametrize("argv, words", [
+    (["--duration", "600", "--set", "simulation.duration_s=1200"], ["--duration: 600", "simulation.duration_s=1200"]),
+    (["--duration", "600", "--set", "simulation.duration_sidereal_days=0.1"], ["--duration: 600"]),
+    (["--duration", "600", "--seed", "3", "--set", "simulation.seed=4"], ["--seed: 3", "simulation.seed=4"]),
+    (["--duration", "600", "--step", "30", "--set", "simulation.step_s=60.0"], ["--step: 30"]),
+    (["--set", "simulation.duration_s=600", "--set", "simulation.duration_sidereal_days=0.01"],
+     ["'simulation.duration_s' and 'simulation.duration_sidereal_days'", "give one of them"]),
+])
+def test_one_value_set_twice_is_refused(argv, words, tmp_path, capsys, monkeypatch):
+    """A flag and a --set of the same value, or two --set of alternatives: one would be lost silently."""
+    monkeypatch.chdir(tmp_path)
+    rc = main(["run", "leo-meo-mix", *argv, "-q"])
+    err = capsys.readouterr().err
+    assert rc == 2 and "Traceback" not in err and "give one of them" in err
+    for w in words:
+        assert w in err, (w, err)
+    assert not list(tmp_path.iterdir())
+
+
 def test_set_turns_tracking_on_and_the_recording_has_its_topics(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     out = tmp_path / "t.mcap"
