@@ -32,5 +32,7 @@ def describe(scenario) -> str:
         horizon = ", looks worth it one orbit ahead" if tr.enabled and tr.look_horizon == "orbit" else ""
         lines.append(f"tracking: {'on' if tr.enabled else 'off'}, {budget}{horizon}")
     if scenario.overrides:
-        lines.append("overrides: " + ", ".join(f"{k}={v!r}" for k, v in scenario.overrides.items()))
+        from ssa.scenario.model import _as_toml
+
+        lines.append("overrides: " + ", ".join(f"{k}={_as_toml(v)}" for k, v in scenario.overrides.items()))
     return "\n".join(lines)

@@ -207,3 +207,10 @@ def test_the_validate_example_of_docs_scenario_md_is_what_validate_prints(tmp_pa
     (tmp_path / "my.toml").write_text(capsys.readouterr().out, encoding="utf-8")
     assert main(["validate", "my.toml"]) == 0
     assert capsys.readouterr().out.splitlines() == shown
+
+
+def test_the_overrides_line_is_written_as_toml(capsys):
+    assert main(["validate", "leo-meo-mix", "--set", "tracking.enabled=false", "--set",
+                 "tracking.allocation=round-robin"]) == 0
+    lines = [ln for ln in capsys.readouterr().out.splitlines() if ln.startswith("overrides: ")]
+    assert lines == ['overrides: tracking.enabled=false, tracking.allocation="round-robin"']
