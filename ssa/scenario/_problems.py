@@ -10,6 +10,7 @@ those sub-paths to pydantic's location of the model, so every line of the final
 from __future__ import annotations
 
 import difflib
+import re
 import typing
 from dataclasses import dataclass
 from typing import Any
@@ -187,7 +188,10 @@ def _message(err: dict) -> str:
         n = ctx.get("min_length")
         return "expected a non-empty text" if n == 1 else f"expected a text of at least {n} characters"
     if kind == "literal_error":
-        return f"expected one of {ctx.get('expected')}"
+        expected = str(ctx.get("expected"))
+        close = difflib.get_close_matches(given, re.findall(r"'([^']*)'", expected), n=1) \
+            if isinstance(given, str) else []
+        return f"expected one of {expected}" + (f" (did you mean {close[0]!r}?)" if close else "")
     if kind == "union_tag_invalid":
         return f"expected one of {ctx.get('expected_tags')}"
     msg = err["msg"]

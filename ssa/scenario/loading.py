@@ -122,8 +122,11 @@ def load_scenario(path_or_name: str | os.PathLike) -> Scenario:
     if is_path_obj or _looks_like_path(text_arg):
         raise ScenarioError(f"cannot read scenario file {text_arg!r}: no such file "
                             f"(built-in scenarios: {', '.join(names)})")
+    import difflib
+
+    close = difflib.get_close_matches(text_arg, names, n=1)
     raise ScenarioError(f"unknown scenario {text_arg!r}: no such file and no such built-in "
-                        f"(available: {', '.join(names)})")
+                        + (f"(did you mean {close[0]!r}?) " if close else "") + f"(available: {', '.join(names)})")
 
 
 def builtin_summaries() -> list[tuple[str, str]]:

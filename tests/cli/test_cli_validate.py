@@ -214,3 +214,18 @@ def test_the_overrides_line_is_written_as_toml(capsys):
                  "tracking.allocation=round-robin"]) == 0
     lines = [ln for ln in capsys.readouterr().out.splitlines() if ln.startswith("overrides: ")]
     assert lines == ['overrides: tracking.enabled=false, tracking.allocation="round-robin"']
+
+
+@pytest.mark.parametrize("argv, hint", [
+    (["leo-meo-mx"], "(did you mean 'leo-meo-mix'?)"),
+    (["leo-meo-mix", "--set", "tracking.allocation=round_robin"], "(did you mean 'round-robin'?)"),
+    (["leo-meo-mix", "--set", "belief.transition=keplerian"], "(did you mean 'keplerian-advection'?)"),
+])
+def test_a_misspelled_name_or_choice_gets_the_closest_one(argv, hint, capsys):
+    assert main(["validate", *argv]) == 2
+    assert hint in capsys.readouterr().err
+
+
+def test_no_hint_when_nothing_is_close(capsys):
+    assert main(["validate", "leo-meo-mix", "--set", "tracking.allocation=zzz"]) == 2
+    assert "did you mean" not in capsys.readouterr().err
