@@ -39,6 +39,9 @@ def parse_path(path: str) -> list[str | int]:
     for seg in path.split("."):
         m = _SEGMENT.fullmatch(seg)
         if m is None:
+            if re.search(r"\[\s*-\s*\d+\s*\]", seg):
+                raise ScenarioError(f"override path {path!r}: {seg!r}: an index counts from 0 (no negative "
+                                    "indices); expected e.g. 'sensors[0]'")
             raise ScenarioError(f"override path {path!r}: cannot read {seg!r}; expected a dotted path such as "
                                 "'decision.gamma' or 'sensors[0].field_of_regard.range_km'")
         out.append(m.group(1))

@@ -19,6 +19,7 @@ from cli.main import main
     ("sensors[0].measurement.range_sigma_km=nan", ["range_sigma_km", "> 0"]),
     ("tracking.enabled", ["--set", "PATH=VALUE"]),
     ("=true", ["--set", "PATH=VALUE"]),
+    ("sensors[-1].name=x", ["'sensors[-1]'", "no negative indices"]),
 ])
 def test_bad_set_exits_2_naming_it(item, words, tmp_path, capsys, monkeypatch):
     monkeypatch.chdir(tmp_path)
