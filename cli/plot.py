@@ -40,8 +40,8 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--cell", type=int, metavar="C", help="cell index (required for --figure cell)")
     p.add_argument("--sensor", type=int, metavar="S", help="sensor id (map: default the first sensor; cell, "
                    "errors, metrics, tracks, nees, looks: only this sensor)")
-    p.add_argument("--state", type=int, metavar="K", help="cell: the state k of P(X = k) (default: the class "
-                   "of an object starting in the cell, else 0)")
+    p.add_argument("--state", type=int, metavar="K", help="cell: plot only P(X = K) (default: every state, "
+                   "the class of an object starting in the cell, else 0, drawn thick)")
     p.add_argument("--frame", choices=("fixed", "inertial"), default=None,
                    help="architecture: Earth-fixed (default) or inertial frame")
     p.add_argument("--sum", action="store_true", help="errors: sum the counts over the sensors")
