@@ -16,7 +16,7 @@ import sys
 import warnings
 from pathlib import Path
 
-from cli._common import add_overwrite, as_flags, print_scenario_warnings
+from cli._common import add_overwrite, add_set, as_flags, parse_sets, print_scenario_warnings, refuse_flag_and_set
 from ssa.errors import InputError
 from ssa.io.files import check_output_file
 
@@ -64,6 +64,7 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--metric", action="append", default=None, metavar="NAME",
                    help=f"metric to print and plot (repeatable; default {', '.join(DEFAULT_METRICS)})")
     p.add_argument("--ci", choices=("t", "bootstrap"), default="t", help="95%% interval of the mean (default t)")
+    add_set(p)  # applied before the sweeps, to every point
     p.add_argument("--record-dir", metavar="DIR", help="write every run's MCAP recording into DIR")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
     add_overwrite(p)
@@ -145,8 +146,23 @@ def make_engine(workers: int | None = None, scheduler: str | None = None, dask_l
         return Engine.process(workers)
 
 
+def _swept_paths(sweeps: list[str]) -> dict[tuple, str]:
+    """The parsed path of each ``--sweep PATH=...`` -> PATH as typed (unreadable ones left to the planner)."""
+    from ssa.scenario.overrides import parse_path
+
+    out = {}
+    for text in sweeps:
+        path = text.partition("=")[0].strip()
+        try:
+            out[tuple(parse_path(path))] = path
+        except InputError:
+            pass
+    return out
+
+
 def run(args) -> int:
-    from ssa.scenario import ScenarioWarning, load_scenario
+    from ssa.scenario import ScenarioWarning, load_scenario, scenario_with
+    from ssa.scenario.overrides import parse_path
     from ssa.study import plan_study, plot_metric
 
     if args.runs < 1:
@@ -177,6 +193,17 @@ def run(args) -> int:
     with warnings.catch_warnings(record=True) as caught:  # the scenario's and each sweep point's, as run prints them
         warnings.simplefilter("always", ScenarioWarning)
         scenario = load_scenario(args.scenario)
+        sets = parse_sets(args.set)
+        refuse_flag_and_set(sets, {"--duration": (args.duration, ("simulation.duration_s",
+                                                                  "simulation.duration_sidereal_days")),
+                                   "--step": (args.step, ("simulation.step_s",)),
+                                   "--seed": (args.seed, ("simulation.seed",))})
+        swept = _swept_paths(args.sweep)
+        for path in sets:
+            if tuple(parse_path(path)) in swept:
+                raise InputError(f"--set {path}: also swept by --sweep {swept[tuple(parse_path(path))]}; "
+                                 "give one of them")
+        scenario = scenario_with(scenario, sets)
         scenario = scenario.with_overrides(duration_s=args.duration, step_s=args.step)
         with as_flags(FLAGS):
             plan = plan_study(scenario, args.runs, args.sweep, master_seed=args.seed,

@@ -49,6 +49,44 @@ def test_csv_summary_series_and_plot(tmp_path, capsys):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["plot.png", "runs.csv", "series.csv", "summary.csv"]
 
 
+def test_set_applies_to_every_point_and_run(tmp_path, capsys):
+    """--set turns tracking on for every run: each run's recording has the tracking topics, and the
+    per-run table equals the one of a scenario file that says the same."""
+    from mcap.reader import make_reader
+
+    rec = tmp_path / "rec"
+    rec.mkdir()
+    out = tmp_path / "runs.csv"
+    assert main([*FAST, "--set", "tracking.enabled=true", "--sweep", "decision.gamma=0.02,0.2",
+                 "--record-dir", str(rec), "-o", str(out)]) == 0
+    files = sorted(rec.iterdir())
+    assert len(files) == 4
+    for f in files:
+        with open(f, "rb") as fh:
+            topics = {c.topic for c in make_reader(fh).get_summary().channels.values()}
+        assert {"/ssa/tracks", "/ssa/measurements"} <= topics
+    text = Path(SMALL).read_text(encoding="utf-8") + "\n[tracking]\nenabled = true\n"
+    (tmp_path / "tracked.toml").write_text(text, encoding="utf-8")
+    out2 = tmp_path / "runs2.csv"
+    assert main(["montecarlo", str(tmp_path / "tracked.toml"), *FAST[2:], "--sweep", "decision.gamma=0.02,0.2",
+                 "-o", str(out2)]) == 0
+    a, b = Table.read_csv(out), Table.read_csv(out2)
+    for col in ("seed", "missed", "false", "misclassified", "observations"):
+        assert list(a[col]) == list(b[col]), col
+    capsys.readouterr()
+
+
+@pytest.mark.parametrize("extra, words", [
+    (["--set", "simulation.duration_s=100"], "--duration: 600 and --set simulation.duration_s=100"),
+    (["--set", "decision.gamma=0.1", "--sweep", "decision.gamma=0.02,0.2"], "also swept by --sweep decision.gamma"),
+    (["--set", "decision.gamma=-1"], "decision.gamma"),
+])
+def test_bad_set_exits_2(tmp_path, capsys, extra, words):
+    assert main([*FAST, *extra, "-o", str(tmp_path / "r.csv")]) == 2
+    assert words in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_failed_runs_exit_3_and_are_listed(tmp_path, capsys):
     rec = tmp_path / "rec"
     rec.mkdir()
