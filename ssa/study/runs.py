@@ -29,6 +29,9 @@ BASE_METRICS = (
     "first_view_mean_s", "first_correct_mean_s",
     "geo_objects", "geo_final_correct", "geo_all_final_correct",
 )
+#: per-run metrics of a scenario with tracking on (``tracking.enabled``), after the base ones
+TRACKING_METRICS = ("search_looks", "track_looks", "objects_tracked", "custody_mean", "custody_min",
+                    "error_median_km")
 SENSOR_METRICS = ("missed", "false", "misclassified", "observations", "decided", "J")
 OBJECT_METRICS = ("first_view_s", "first_correct_s", "final_correct", "final_wrong")
 #: columns of the long-format J(t) table, after the run key
@@ -43,6 +46,8 @@ def metric_columns(scenario) -> list[str]:
     the ``objects_*`` aggregates).
     """
     cols = list(BASE_METRICS)
+    if scenario.tracking_config.enabled:
+        cols += TRACKING_METRICS
     for s in scenario.sensors:
         cols += [f"s{s.id}_{m}" for m in SENSOR_METRICS]
     for o in scenario.objects:
@@ -131,6 +136,9 @@ def run_metrics(scenario, world, result) -> dict:
                geo_objects=float(geo.sum()), geo_final_correct=float((final_ok & geo).sum()),
                geo_all_final_correct=float(final_ok[geo].all()) if geo.any() else math.nan)
 
+    tracking = result.extra.get("tracking")
+    if tracking is not None:
+        row.update(_tracking_metrics(tracking))
     for i, sid in enumerate(result.sensor_ids):
         row.update({f"s{sid}_missed": missed[i], f"s{sid}_false": false[i], f"s{sid}_misclassified": miscls[i],
                     f"s{sid}_observations": obs[i], f"s{sid}_decided": decided[i], f"s{sid}_J": J[i]})
@@ -140,6 +148,22 @@ def run_metrics(scenario, world, result) -> dict:
         row.update({f"o{o.id}_first_view_s": fv[k], f"o{o.id}_first_correct_s": fc[k],
                     f"o{o.id}_final_correct": float(final_ok[k]), f"o{o.id}_final_wrong": float(final_wrong[k])})
     return {k: float(v) for k, v in row.items()}
+
+
+def _tracking_metrics(tracking: dict) -> dict:
+    """Looks over the run, summed over sensors; objects with a first track; their custody (steps
+    in custody / steps from the first track on) mean and minimum; the median position error
+    of the confirmed track-steps [km] (``ssa.sim.tracking_totals``; NaN: not defined)."""
+    since = np.asarray(tracking["steps_since_first_track"], dtype=float)
+    tracked = since > 0
+    custody = np.asarray(tracking["custody_steps"], dtype=float)[tracked] / since[tracked]
+    median = tracking["error_median_km"]
+    return {"search_looks": float(np.sum(tracking["search_looks"])),
+            "track_looks": float(np.sum(tracking["track_looks"])),
+            "objects_tracked": float(tracked.sum()),
+            "custody_mean": float(custody.mean()) if len(custody) else math.nan,
+            "custody_min": float(custody.min()) if len(custody) else math.nan,
+            "error_median_km": math.nan if median is None else float(median)}
 
 
 def _final_wrong(world, result, statuses) -> np.ndarray:

@@ -10,6 +10,7 @@ import sys
 import time
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from cli.main import main
@@ -74,6 +75,38 @@ def test_set_applies_to_every_point_and_run(tmp_path, capsys):
     for col in ("seed", "missed", "false", "misclassified", "observations"):
         assert list(a[col]) == list(b[col]), col
     capsys.readouterr()
+
+
+def test_tracking_columns_equal_what_replay_reads_from_each_recording(tmp_path, capsys):
+    """With tracking on, the per-run table's looks, custody and error columns equal the
+    replay's own reading of each run's recording (computed from the recorded topics)."""
+    from ssa.replay import open_recording
+    from ssa.replay.tracking import CONFIRMED, custody_timeline, looks, track_errors, tracking_data
+    from ssa.study.runs import TRACKING_METRICS
+
+    rec_dir = tmp_path / "rec"
+    rec_dir.mkdir()
+    out = tmp_path / "runs.csv"
+    assert main(["montecarlo", "leo-meo-mix", "--runs", "2", "--duration", "5400", "--serial", "-q",
+                 "--set", "tracking.enabled=true", "--sweep", "tracking.looks_per_step=2,8",
+                 "--record-dir", str(rec_dir), "-o", str(out)]) == 0
+    capsys.readouterr()
+    table = Table.read_csv(out)
+    assert set(TRACKING_METRICS) <= set(table.columns)
+    files = sorted(rec_dir.iterdir())
+    assert len(files) == len(table) == 4
+    for i, path in enumerate(files):  # named by point and run: the table's order
+        row = {c: table[c][i] for c in TRACKING_METRICS}
+        with open_recording(path) as rec:
+            lk, cust, err = looks(rec), custody_timeline(rec), track_errors(rec)
+            conf = (tracking_data(rec).tracks.status == CONFIRMED) & err.has_object
+        tracked = np.isfinite(cust.fraction)
+        assert tracked.any() and conf.any()
+        assert row["search_looks"] == lk.search.sum() and row["track_looks"] == lk.track.sum()
+        assert row["objects_tracked"] == tracked.sum()
+        np.testing.assert_allclose(row["custody_mean"], cust.fraction[tracked].mean(), rtol=1e-9)
+        np.testing.assert_allclose(row["custody_min"], cust.fraction[tracked].min(), rtol=1e-9)
+        np.testing.assert_allclose(row["error_median_km"], np.median(err.error_km[conf]), rtol=1e-9)
 
 
 @pytest.mark.parametrize("extra, words", [
