@@ -85,6 +85,11 @@ def format_table(header: Sequence[str], rows: Sequence[Sequence[str]], *, style:
     return "\n".join("| " + " | ".join(c) + " |" for c in [cells(header), rule, *(cells(r) for r in rows)])
 
 
+def budget_text(looks_per_step: int | None, allocation: str) -> str:
+    """The looks budget as the summaries say it: "unlimited" or "4 per sensor per step (risk)"."""
+    return "unlimited" if looks_per_step is None else f"{int(looks_per_step)} per sensor per step ({allocation})"
+
+
 def tracking_lines(search_looks: int, track_looks: int, *, budget: str | None = None, tracks: dict | None = None
                    ) -> list[str]:
     """The search-and-track lines of ``ssa-sim run`` and ``ssa-sim replay``: the looks (and

@@ -32,7 +32,7 @@ from google.protobuf.message import DecodeError
 from ssa.core.outcomes import is_geo
 from ssa.errors import InputError
 from ssa.io.schemas import MESSAGES, TRACKING_TOPICS, full_name
-from ssa.io.text import tracking_lines
+from ssa.io.text import budget_text, tracking_lines
 from ssa.replay.index import RecordingError, guarded
 from ssa.replay.tracking_checks import check_values
 from ssa.track.consistency import average_interval
@@ -458,4 +458,22 @@ def summary_lines(rec) -> list[str]:
               "objects": len(data.object_ids), "in_custody": int(data.custody[-1].sum()),
               "custody": float(np.mean(cust.fraction[tracked])) if tracked.any() else None,
               "error_km": float(np.median(err.error_km[conf])) if conf.any() else None}
-    return tracking_lines(int(data.search_looks.sum()), int(data.track_looks.sum()), tracks=tracks)
+    return tracking_lines(int(data.search_looks.sum()), int(data.track_looks.sum()), budget=_budget(rec),
+                          tracks=tracks)
+
+
+def _budget(rec) -> str | None:
+    """The run's looks budget from its recorded scenario (the effective configuration), or
+    None where that text cannot say it (a foreign or damaged recording)."""
+    import tomllib
+
+    try:
+        tr = tomllib.loads(rec.scenario_text or "").get("tracking")
+    except (ValueError, AttributeError, TypeError, RecursionError):  # TOMLDecodeError is a ValueError
+        return None
+    if not isinstance(tr, dict):
+        return None
+    n, allocation = tr.get("looks_per_step"), tr.get("allocation", "risk")
+    if not (n is None or (isinstance(n, int) and not isinstance(n, bool) and n >= 1)) or not isinstance(allocation, str):
+        return None
+    return budget_text(n, allocation)

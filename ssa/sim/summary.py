@@ -7,7 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ssa.core.outcomes import GeoOutcome, is_geo
-from ssa.io.text import SENSOR_COLUMNS, SENSOR_LEGEND, format_table, tracking_lines
+from ssa.io.text import SENSOR_COLUMNS, SENSOR_LEGEND, budget_text, format_table, tracking_lines
 from ssa.core.labels import LABEL_NAMES
 
 #: what the belief transition that ran means for objects that move between cells
@@ -118,7 +118,7 @@ def _tracking_lines(world, result) -> list[str]:
     if tr is None or not result.n_steps:
         return []
     budget = world.tracking.budget
-    limit = "unlimited" if np.all(budget < 0) else f"{int(budget.max())} per sensor per step ({world.tracking.allocation})"
+    limit = budget_text(None if np.all(budget < 0) else int(budget.max()), world.tracking.allocation)
     tracks = None
     if world.tracking.enabled:
         since = tr["steps_since_first_track"]

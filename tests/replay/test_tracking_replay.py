@@ -223,20 +223,23 @@ def test_a_tracks_payload_with_uneven_arrays_is_a_recording_error(rec):
         trk.message_tracks(rec, MESSAGES["Tracks"](step=3, sensors=[bad]).SerializeToString())
 
 
-def test_replay_summary_lines_give_the_run_summary_figures(tmp_path):
-    """The looks, tracks and custody lines ``ssa-sim replay`` prints from the tracking topics
-    equal those ``ssa-sim run`` printed from the loop's own totals (budget words aside)."""
+@pytest.mark.parametrize("budget", [None, 3])
+def test_replay_summary_lines_give_the_run_summary_figures(tmp_path, budget):
+    """The looks (with the budget), tracks and custody lines ``ssa-sim replay`` prints from the
+    tracking topics and the recorded scenario equal those ``ssa-sim run`` printed from the
+    loop's own totals."""
     from ssa.scenario import load_scenario, scenario_with
     from ssa.sim.build import build_world
     from ssa.sim.run import record_world
     from ssa.sim.summary import _tracking_lines
 
-    sc = scenario_with(load_scenario("leo-meo-mix"), {"tracking.enabled": True, "simulation.duration_s": 5400.0,
-                                                      "belief.transition": "keplerian-advection"})
-    world, run = build_world(sc)
+    over = {"tracking.enabled": True, "simulation.duration_s": 5400.0, "belief.transition": "keplerian-advection"}
+    if budget is not None:
+        over.update({"tracking.looks_per_step": budget, "tracking.allocation": "round-robin"})
+    world, run = build_world(scenario_with(load_scenario("leo-meo-mix"), over))
     result = record_world(world, run, tmp_path / "t.mcap")
     want = [line for line in _tracking_lines(world, result) if line]
-    want[0] = want[0].split("; budget")[0]
+    assert want[0].endswith("; budget unlimited" if budget is None else "; budget 3 per sensor per step (round-robin)")
     with open_recording(tmp_path / "t.mcap") as r:
         got = trk.summary_lines(r)
     assert got == want
@@ -245,6 +248,9 @@ def test_replay_summary_lines_give_the_run_summary_figures(tmp_path):
     with open_recording(tmp_path / "t.mcap") as r:
         err = trk.track_errors(r)
     conf = (err.rows.status == 1) & err.has_object
+    if budget is not None and not conf.any():  # no confirmed track in 1.5 h at 3 looks: no error to state
+        assert "position error" not in got[1] and result.extra["tracking"]["error_median_km"] is None
+        return
     assert f"position error, median over track-steps: {np.median(err.error_km[conf]):.2f} km" in got[1]
     assert result.extra["tracking"]["error_median_km"] == pytest.approx(np.median(err.error_km[conf]), rel=1e-12)
 
