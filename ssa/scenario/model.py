@@ -333,15 +333,15 @@ def validate_data(data: dict[str, Any], source: str = "<dict>", context: str = "
     return scenario
 
 
-def _as_toml(value) -> str:
+def as_toml(value) -> str:
     """``value`` as one line of TOML, as a user writes it after ``--set KEY=`` (true, "text",
     [1, 2]); anything TOML cannot hold as its repr."""
     import tomli_w
 
     if isinstance(value, (list, tuple)):
-        return "[" + ", ".join(_as_toml(v) for v in value) + "]"
+        return "[" + ", ".join(as_toml(v) for v in value) + "]"
     if isinstance(value, dict):  # an inline table, {a = 1, b = "x"} ({} when empty)
-        return "{" + ", ".join(f"{_toml_key(k)} = {_as_toml(v)}" for k, v in value.items()) + "}"
+        return "{" + ", ".join(f"{_toml_key(k)} = {as_toml(v)}" for k, v in value.items()) + "}"
     try:
         return tomli_w.dumps({"v": value}).split("=", 1)[1].strip()
     except (TypeError, ValueError):
@@ -351,7 +351,7 @@ def _as_toml(value) -> str:
 def _toml_key(key) -> str:
     """A TOML key as written: bare when it can be (A-Z a-z 0-9 _ -), else quoted."""
     key = str(key)
-    return key if key and re.fullmatch(r"[A-Za-z0-9_-]+", key) else _as_toml(key)
+    return key if key and re.fullmatch(r"[A-Za-z0-9_-]+", key) else as_toml(key)
 
 
 def scenario_with(scenario: Scenario, overrides: Mapping[str, Any]) -> Scenario:
@@ -365,7 +365,7 @@ def scenario_with(scenario: Scenario, overrides: Mapping[str, Any]) -> Scenario:
         return scenario
     data = scenario.model_dump(exclude_none=True)
     applied = apply_overrides(data, overrides)
-    shown = ", ".join(f"{k}={_as_toml(v)}" for k, v in applied.items())
+    shown = ", ".join(f"{k}={as_toml(v)}" for k, v in applied.items())
     out = validate_data(data, scenario.source, context=f" after override {shown}")
     out._source_text = scenario.source_text
     out._overrides = {**scenario.overrides, **applied}

@@ -32,7 +32,7 @@ def describe(scenario) -> str:
         horizon = ", looks worth it one orbit ahead" if tr.enabled and tr.look_horizon == "orbit" else ""
         lines.append(f"tracking: {'on' if tr.enabled else 'off'}, {budget}{horizon}")
     if scenario.overrides:
-        from ssa.scenario.model import _as_toml
+        from ssa.scenario.model import as_toml
 
-        lines.append("overrides: " + ", ".join(f"{k}={_as_toml(v)}" for k, v in scenario.overrides.items()))
+        lines.append("overrides: " + ", ".join(f"{k}={as_toml(v)}" for k, v in scenario.overrides.items()))
     return "\n".join(lines)
