@@ -276,6 +276,11 @@ class Scenario(ScenarioModel):
                 out.append(f"sensors[{i}].likelihood: P(Y = i | X = i) <= 0.5 for state(s) {weak} "
                            f"(diagonal {diag}); the seed assumes a 'good' sensor with "
                            f"beta_ii > 0.5 (5.3.1) and fusion convergence needs it (2.4.5)")
+        first_named: dict[str, int] = {}
+        for i, s in enumerate(self.sensors):
+            if s.name is not None and first_named.setdefault(s.name, i) != i:
+                out.append(f"sensors[{i}].name: {s.name!r} also names sensors[{first_named[s.name]}]; figures and "
+                           "tables tell them apart only by id")
         r_min, r_max = self.domain.r_min, self.domain.r_max
         for i, o in enumerate(self.objects):
             if o.apogee_km > r_max or o.perigee_km < r_min:

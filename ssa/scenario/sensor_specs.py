@@ -80,11 +80,21 @@ class Likelihood(ScenarioModel):
         return [float(b) for b in self.beta_diag]
 
 
+def _display_text(v: str) -> str:
+    """A sensor name as figures and tables show it: visible text on one line."""
+    if not v.strip():
+        raise ValueError("expected a name with a visible character (or leave name out: the sensor is then "
+                         "shown as <kind>-<id>)")
+    if any(not c.isprintable() for c in v):
+        raise ValueError("expected a name on one line without control characters (tabs, line breaks)")
+    return v
+
+
 class SensorBase(ScenarioModel):
     """What every sensor has: id, name, regions, likelihood and occlusion."""
 
     id: int = Field(ge=0, le=MAX_ID)
-    name: str | None = None
+    name: Annotated[str, AfterValidator(_display_text)] | None = None
     field_of_regard: Region
     communication: Region | None = None
     likelihood: Likelihood

@@ -197,6 +197,24 @@ def test_weak_likelihood_is_a_warning_not_an_error():
         assert load_scenario(VALID_BASE).warnings == []
 
 
+@pytest.mark.parametrize("name, words", [("", "a visible character"), ("   ", "a visible character"),
+                                         ("a\tb", "control characters"), ("two\nlines", "control characters")])
+def test_a_sensor_name_must_be_visible_text_on_one_line(name, words):
+    from ssa.scenario import scenario_with
+
+    with pytest.raises(ScenarioError) as info:
+        scenario_with(load_scenario("leo-meo-mix"), {"sensors[0].name": name})
+    assert any(p.path == "sensors[0].name" and words in p.message for p in info.value.problems), info.value
+
+
+def test_two_sensors_of_one_name_are_a_warning():
+    from ssa.scenario import scenario_with
+
+    with pytest.warns(ScenarioWarning, match=r"sensors\[2\]\.name: 'A' also names sensors\[0\]"):
+        s = scenario_with(load_scenario("leo-meo-mix"), {"sensors[0].name": "A", "sensors[2].name": "A"})
+    assert [s.sensors[0].display_name, s.sensors[2].display_name] == ["A", "A"]
+
+
 def test_object_leaving_grid_warns():
     text = BASE_TEXT.replace("a_km = 26560.0\ne = 0.01", "a_km = 40000.0\ne = 0.3")  # apogee 52,000 km
     with pytest.warns(ScenarioWarning, match=r"objects\[1\]: orbit radius"):
