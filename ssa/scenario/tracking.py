@@ -39,13 +39,13 @@ class Measurement(ScenarioModel):
     angles only) and ``bearing_sigma_deg`` (1e-6 .. 10 deg). A missing key takes the
     default of the sensor's kind."""
 
-    range_sigma_km: float | None = Field(None, gt=0.0, allow_inf_nan=True)
+    range_sigma_km: float | None = Field(None, allow_inf_nan=True)  # checked below: one message for every bad value
     bearing_sigma_deg: float | None = Field(None, ge=BEARING_SIGMA_DEG[0], le=BEARING_SIGMA_DEG[1])
 
     @model_validator(mode="after")
     def _finite_or_inf(self) -> "Measurement":
         r, (lo, hi) = self.range_sigma_km, RANGE_SIGMA_KM
-        if r is not None and (math.isnan(r) or (math.isfinite(r) and not lo <= r <= hi)):
+        if r is not None and not (r == math.inf or lo <= r <= hi):  # nan, -inf, <= 0 and out of range
             raise problem("range_sigma_km", f"expected a number in [{lo:g}, {hi:g}] km, or inf (angles only)", r)
         return self
 
