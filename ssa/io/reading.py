@@ -64,13 +64,26 @@ def read_metadata(path: str | os.PathLike) -> dict[str, dict[str, str]]:
         return {name: dict(values) for name, values in mf.metadata.items()}
 
 
+#: packed arrays whose rows have a fixed shape: returned as (rows, *shape)
+ROW_SHAPES: dict[tuple[str, str], tuple[int, ...]] = {("SensorTracks", "state"): (4,),
+                                                      ("SensorTracks", "covariance"): (4, 4)}
+
+
 def array(msg, field: str) -> np.ndarray:
-    """A packed-array ``bytes`` field of a decoded message as a flat numpy array (its documented dtype)."""
+    """A packed-array ``bytes`` field of a decoded message as a numpy array of its documented
+    dtype: flat, except a track's ``state`` (T, 4) and ``covariance`` (T, 4, 4)."""
     key = (type(msg).DESCRIPTOR.name, field)
     if key not in BYTES_DTYPES:
         raise ValueError(f"field: {key[0]}.{field} is not a packed-array field; expected one of "
                          f"{sorted(f'{m}.{f}' for m, f in BYTES_DTYPES)}")
-    return np.frombuffer(getattr(msg, field), dtype=BYTES_DTYPES[key])
+    flat = np.frombuffer(getattr(msg, field), dtype=BYTES_DTYPES[key])
+    shape = ROW_SHAPES.get(key)
+    if shape is None:
+        return flat
+    per_row = int(np.prod(shape))
+    if flat.size % per_row:
+        raise ValueError(f"{key[0]}.{field}: {flat.size} values; expected a multiple of {per_row} (rows of {shape})")
+    return flat.reshape(-1, *shape)
 
 
 def rebuild_belief(path: str | os.PathLike, sensor_id: int, step: int) -> np.ndarray:

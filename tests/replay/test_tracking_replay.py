@@ -262,3 +262,24 @@ def test_cli_replay_prints_the_tracking_lines_only_with_tracks(tracking_path, sm
     assert code == 0 and "tracks at the end: " in out and "looks: " in out, err
     code, out, err = run_cli(["replay", str(small_recording)])
     assert code == 0 and "tracks at the end: " not in out, err
+
+
+def test_array_gives_track_states_and_covariances_in_rows(tracking_path):
+    """``ssa.io.writer.array``: a track's state (T, 4) and covariance (T, 4, 4), the same numbers
+    as numpy.frombuffer on the plain reader's bytes; other fields flat."""
+    from ssa.io.schemas import MESSAGES
+    from ssa.io.writer import array, read_messages
+
+    seen = 0
+    for _topic, _t, msg in read_messages(tracking_path, ["/ssa/tracks"]):
+        for entry in msg.sensors:
+            T = len(array(entry, "track_ids"))
+            state, cov = array(entry, "state"), array(entry, "covariance")
+            assert state.shape == (T, 4) and cov.shape == (T, 4, 4) and array(entry, "status").shape == (T,)
+            np.testing.assert_array_equal(state.ravel(), np.frombuffer(entry.state, "<f8"))
+            np.testing.assert_array_equal(cov.ravel(), np.frombuffer(entry.covariance, "<f8"))
+            seen += T
+    assert seen > 0
+    bad = MESSAGES["SensorTracks"](state=np.zeros(6).tobytes())
+    with pytest.raises(ValueError, match=r"SensorTracks.state: 6 values; expected a multiple of 4"):
+        array(bad, "state")
