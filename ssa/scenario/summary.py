@@ -31,6 +31,17 @@ def describe(scenario) -> str:
         budget = "unlimited looks" if tr.looks_per_step is None else f"{tr.looks_per_step} looks per step ({tr.allocation})"
         horizon = ", looks worth it one orbit ahead" if tr.enabled and tr.look_horizon == "orbit" else ""
         lines.append(f"tracking: {'on' if tr.enabled else 'off'}, {budget}{horizon}")
+        if tr.enabled:  # each sensor's measurement noise (its kind's defaults unless set)
+            import math
+
+            groups: dict[str, list[str]] = {}
+            for sn in scenario.sensors:
+                r, b = sn.measurement_sigmas
+                noise = ("angles only" if math.isinf(r) else f"range {r:g} km") + f", bearing {math.degrees(b):.3g} deg"
+                groups.setdefault(noise, []).append(sn.display_name)
+            lines.append("measure:  " + "; ".join(
+                f"{noise} ({', '.join(names) if len(names) <= 4 else f'{len(names)} sensors'})"
+                for noise, names in groups.items()))
     if scenario.overrides:
         from ssa.scenario.model import as_toml
 

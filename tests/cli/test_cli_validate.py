@@ -229,3 +229,13 @@ def test_a_misspelled_name_or_choice_gets_the_closest_one(argv, hint, capsys):
 def test_no_hint_when_nothing_is_close(capsys):
     assert main(["validate", "leo-meo-mix", "--set", "tracking.allocation=zzz"]) == 2
     assert "did you mean" not in capsys.readouterr().err
+
+
+def test_with_tracking_on_validate_says_each_sensors_measurement_noise(capsys):
+    assert main(["validate", "leo-meo-mix", "--set", "tracking.enabled=true", "--set",
+                 "sensors[1].measurement.range_sigma_km=inf"]) == 0
+    (line,) = [ln for ln in capsys.readouterr().out.splitlines() if ln.startswith("measure:  ")]
+    assert line == ("measure:  range 0.05 km, bearing 0.0286 deg (ground-000E, ground-240E); angles only, bearing "
+                    "0.0286 deg (ground-120E); angles only, bearing 0.00115 deg (meo-sat)")
+    assert main(["validate", "leo-meo-mix"]) == 0
+    assert "measure:" not in capsys.readouterr().out
