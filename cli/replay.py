@@ -79,9 +79,9 @@ def run(args) -> int:
             if not args.csv:
                 print("(--csv OUT writes every step)")
             if args.csv:
-                series.to_csv(args.csv)
+                series.to_csv(args.csv, overwrite=True)  # checked above, with --overwrite
                 print(f"cell series: {args.csv}")
         if args.metrics_csv:
-            rec.metrics().to_csv(args.metrics_csv)
+            rec.metrics().to_csv(args.metrics_csv, overwrite=True)  # checked above
             print(f"metrics: {args.metrics_csv}")
     return 0

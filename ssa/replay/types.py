@@ -4,6 +4,8 @@ Units as everywhere in ssa-sim: s, km, km/s, rad; entropies in nats. Positions a
 the planar Earth-centred inertial frame; cells index the Earth-fixed polar grid. CSV files
 are long format (one row per step and sensor/object) with one header row whose column
 names carry their units in brackets; floats are written with ``repr`` (round-trip exact).
+``to_csv(path, overwrite=False)`` writes atomically and refuses an existing file unless
+``overwrite``, and an MCAP recording always.
 """
 
 from __future__ import annotations
@@ -24,24 +26,30 @@ _METRIC_UNITS = {"J": "J [1]", "c_obs": "c_obs [1]"}
 STATE_NAMES = {3: ("empty", "F", "G"), 2: ("empty", "object")}
 
 
-def _open_csv(path: str | os.PathLike):
+def _write_rows(path, header: list[str], columns: list[np.ndarray], overwrite: bool) -> None:
+    """Write equal-length 1-D columns under ``header`` to a CSV file, atomically.
+
+    Refused (``InputError`` naming ``path``): an empty path, a directory, a missing parent
+    directory, an existing file unless ``overwrite``, and, even with ``overwrite``, a file
+    that is an MCAP recording (a query's own source, most likely)."""
+    from ssa.io.files import atomic_output, check_output_file
+
+    shown = os.fspath(path)
+    if not str(shown).strip():
+        raise InputError("path: '' is empty; expected a CSV file name")
+    p = check_output_file(path, "path", writable=False, overwrite=overwrite)
+    if p.is_file():
+        with open(p, "rb") as fh:
+            if fh.read(8) == b"\x89MCAP0\r\n":
+                raise InputError(f"path: {shown!r} is an MCAP recording; expected a CSV file name (a CSV never "
+                                 "replaces a recording)")
     try:
-        return open(path, "w", newline="", encoding="utf-8")
-    except IsADirectoryError:
-        raise InputError(f"csv path: {os.fspath(path)!r} is a directory; expected a file name") from None
-    except FileNotFoundError:
-        raise InputError(f"csv path: {os.fspath(path)!r}: directory "
-                         f"{os.path.dirname(os.fspath(path)) or '.'!r} does not exist") from None
+        with atomic_output(p) as tmp, open(tmp, "x", newline="", encoding="utf-8") as fh:
+            w = csv.writer(fh)
+            w.writerow(header)
+            w.writerows(zip(*(np.asarray(c).tolist() for c in columns)))
     except OSError as exc:
-        raise InputError(f"csv path: {os.fspath(path)!r} cannot be written ({exc.strerror})") from None
-
-
-def _write_rows(path, header: list[str], columns: list[np.ndarray]) -> None:
-    """Write equal-length 1-D columns under ``header``."""
-    with _open_csv(path) as fh:
-        w = csv.writer(fh)
-        w.writerow(header)
-        w.writerows(zip(*(np.asarray(c).tolist() for c in columns)))
+        raise InputError(f"path: {shown!r} cannot be written ({exc.strerror or exc})") from None
 
 
 @dataclass(frozen=True)
@@ -68,13 +76,13 @@ class CellSeries:
                              f"{self.sensor_ids.tolist()}")
         return self.probabilities[hit[0]], self.entropy[hit[0]]
 
-    def to_csv(self, path: str | os.PathLike) -> None:
+    def to_csv(self, path: str | os.PathLike, *, overwrite: bool = False) -> None:
         """Rows (step, t [s], sensor_id, cell, P(X=0) .. P(X=K-1), H [nat]) for every sensor and step."""
         S, T, K = self.probabilities.shape
         cols = [np.tile(self.steps, S), np.tile(self.t_s, S), np.repeat(self.sensor_ids, T), np.full(S * T, self.cell)]
         cols += [self.probabilities[:, :, j].reshape(-1) for j in range(K)]
         cols.append(self.entropy.reshape(-1))
-        _write_rows(path, ["step", "t [s]", "sensor_id", "cell", *[f"P(X={j})" for j in range(K)], "H [nat]"], cols)
+        _write_rows(path, ["step", "t [s]", "sensor_id", "cell", *[f"P(X={j})" for j in range(K)], "H [nat]"], cols, overwrite)
 
 
 @dataclass(frozen=True)
@@ -94,13 +102,13 @@ class CellActivity:
     looks: np.ndarray  # (S', T) int8
     decision: np.ndarray  # (S', T) int8
 
-    def to_csv(self, path: str | os.PathLike) -> None:
+    def to_csv(self, path: str | os.PathLike, *, overwrite: bool = False) -> None:
         """Rows (step, t [s], sensor_id, cell, in_view, look, decision), -1 for none."""
         S, T = self.looks.shape
         _write_rows(path, ["step", "t [s]", "sensor_id", "cell", "in_view", "look", "decision"],
                     [np.tile(self.steps, S), np.tile(self.t_s, S), np.repeat(self.sensor_ids, T),
                      np.full(S * T, self.cell), self.in_view.reshape(-1).astype(np.int64), self.looks.reshape(-1),
-                     self.decision.reshape(-1)])
+                     self.decision.reshape(-1)], overwrite)
 
 
 @dataclass(frozen=True)
@@ -127,14 +135,14 @@ class Metrics:
         except KeyError:
             raise InputError(f"metric: {name!r}; expected one of {list(METRIC_NAMES)}") from None
 
-    def to_csv(self, path: str | os.PathLike) -> None:
+    def to_csv(self, path: str | os.PathLike, *, overwrite: bool = False) -> None:
         """Rows (step, t [s], sensor_id, the nine metrics, shared_cells), one per step and sensor."""
         T, S = len(self.steps), len(self.sensor_ids)
         cols = [np.repeat(self.steps, S), np.repeat(self.t_s, S), np.tile(self.sensor_ids, T)]
         cols += [self.arrays[n].reshape(-1) for n in METRIC_NAMES]
         cols.append(np.repeat(self.shared_cells, S))
         _write_rows(path, ["step", "t [s]", "sensor_id", *[_METRIC_UNITS.get(n, n) for n in METRIC_NAMES],
-                           "shared_cells"], cols)
+                           "shared_cells"], cols, overwrite)
 
 
 @dataclass(frozen=True)
@@ -156,7 +164,7 @@ class Tracks:
     kinds: tuple[str, ...] | None = None
     cells: np.ndarray | None = None
 
-    def to_csv(self, path: str | os.PathLike) -> None:
+    def to_csv(self, path: str | os.PathLike, *, overwrite: bool = False) -> None:
         """Rows (step, t [s], id, label or kind, x, y [km], vx, vy [km/s], cell), one per step and id."""
         M, T = len(self.ids), len(self.steps)
         cols = [np.tile(self.steps, M), np.tile(self.t_s, M), np.repeat(self.ids, T)]
@@ -169,7 +177,7 @@ class Tracks:
         if self.cells is not None:
             cols.append(self.cells.reshape(-1))
             header.append("cell")
-        _write_rows(path, header, cols)
+        _write_rows(path, header, cols, overwrite)
 
 
 @dataclass(frozen=True)

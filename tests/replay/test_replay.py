@@ -280,6 +280,31 @@ def test_csv_exports_have_a_header_with_units_and_round_trip(rec, tmp_path):
         m.to_csv(tmp_path)
 
 
+def test_csv_exports_never_replace_a_recording_and_an_existing_file_only_when_told(small, tmp_path):
+    import shutil
+
+    recording = tmp_path / "r.mcap"
+    shutil.copy(small.path, recording)
+    before = recording.read_bytes()
+    with open_recording(recording) as r:
+        m, cs = r.metrics(), r.cell_series(5)
+        for query in (m, cs, r.truth_tracks(), r.cell_activity(5)):
+            for overwrite in (False, True):
+                with pytest.raises(InputError, match=r"^path: .*r.mcap"):
+                    query.to_csv(recording, overwrite=overwrite)
+        with pytest.raises(InputError, match=r"^path: '' is empty"):
+            m.to_csv("")
+        out = tmp_path / "m.csv"
+        out.write_text("a user's table")
+        with pytest.raises(InputError, match=r"^path: .*m.csv' exists"):
+            m.to_csv(out)
+        assert out.read_text() == "a user's table"
+        m.to_csv(out, overwrite=True)
+        assert out.read_text().startswith("step,t [s],sensor_id,J [1]")
+    assert recording.read_bytes() == before
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["m.csv", "r.mcap"]  # no temporary file left
+
+
 # -- statuses, truncation ---------------------------------------------------------------
 
 
