@@ -177,8 +177,13 @@ def run_accuracy(args) -> int:
     from ssa.sim.factories import polar_grid
 
     epoch = _epoch(args.epoch) if args.epoch else None
-    if args.step <= 0 or not all(d > 0 for d in args.days):
-        raise InputError("--step and --days: expected positive values")
+    from ssa.catalog.accuracy import check_sampling
+
+    try:
+        check_sampling(args.days, args.step)
+    except ValueError as exc:
+        msg = str(exc).replace("horizons_days: ", "--days: ", 1).replace("step_s: ", "--step: ", 1)
+        raise InputError(msg) from None
     grid = polar_grid(load_scenario(args.grid_from).domain)
     _cat, sel, _flt = _read(args)
     with warnings.catch_warnings():

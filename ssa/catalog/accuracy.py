@@ -87,6 +87,31 @@ def _series(satrecs, epoch, t_s, grid, theta_e0=None):
     return proj, lon_err, rad_err, cs, cp
 
 
+#: bounds of the comparison: horizons [days], sample step [s], samples per object
+MAX_HORIZON_DAYS = 3660.0
+STEP_S_RANGE = (1.0, 86400.0)
+MAX_SAMPLES = 200_000
+
+
+def check_sampling(horizons_days, step_s) -> None:
+    """ValueError naming ``horizons_days`` or ``step_s`` unless every horizon is in (0,
+    MAX_HORIZON_DAYS] days, the step in STEP_S_RANGE [s] and the samples per object at
+    most MAX_SAMPLES."""
+    import math
+
+    hs = list(horizons_days)
+    bad = [h for h in hs if not (isinstance(h, (int, float)) and 0 < h <= MAX_HORIZON_DAYS)] if hs else ["(none)"]
+    if bad:
+        raise ValueError(f"horizons_days: {bad[0]!r}; expected horizons in (0, {MAX_HORIZON_DAYS:g}] days")
+    lo, hi = STEP_S_RANGE
+    if not (isinstance(step_s, (int, float)) and math.isfinite(step_s) and lo <= step_s <= hi):
+        raise ValueError(f"step_s: {step_s!r}; expected a sample step in [{lo:g}, {hi:g}] s")
+    n = max(hs) * 86400.0 / step_s
+    if n > MAX_SAMPLES:
+        raise ValueError(f"step_s: {step_s:g} s over {max(hs):g} days is {n:.3g} samples per object; expected at "
+                         f"most {MAX_SAMPLES} (a longer step or a shorter horizon)")
+
+
 def projection_error(satrecs, epoch=None, *, horizons_days=(1.0, 7.0), step_s: float = 600.0, grid=None,
                      ids=None, names=None) -> ProjectionError:
     """Planar propagation vs SGP4 for N element sets over the given horizons.
@@ -94,6 +119,7 @@ def projection_error(satrecs, epoch=None, *, horizons_days=(1.0, 7.0), step_s: f
     epoch : astropy Time (all objects projected there), or None: each object at its own
         element epoch (the best case of the mapping, no SGP4 extrapolation before it)
     """
+    check_sampling(horizons_days, step_s)
     satrecs = list(satrecs)
     n = len(satrecs)
     span = max(horizons_days)

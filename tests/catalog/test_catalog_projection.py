@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -254,3 +255,27 @@ def test_catalog_package_imports_only_its_layer():
 def test_project_wants_a_time(geo):
     with pytest.raises(ValueError, match="astropy.time.Time"):
         project(geo.satrecs, "2006-06-26")
+
+
+@pytest.mark.parametrize("argv, words", [
+    (["--step", "inf"], "--step: inf; expected a sample step in [1, 86400] s"),
+    (["--step", "1e-9"], "--step: 1e-09; expected a sample step"),
+    (["--step", "nan"], "--step: nan;"),
+    (["--days", "1e7"], "--days: 10000000.0; expected horizons in (0, 3660] days"),
+    (["--days", "1", "0"], "--days: 0.0;"),
+    (["--days", "365", "--step", "60"], "samples per object; expected at most 200000"),
+])
+def test_catalog_accuracy_refuses_a_sampling_it_cannot_hold(argv, words):
+    """Before, --step inf was a traceback and --step 1e-9 or --days 1e7 filled the memory."""
+    from tests.mutants import run_cli
+
+    tle = Path(__file__).resolve().parents[2] / "data" / "catalogs" / "sgp4-ver.tle"
+    code, _out, err = run_cli(["catalog", "accuracy", str(tle), "--regime", "geo", *argv])
+    assert code == 2 and err.startswith("ssa-sim: error: ") and words in err, err
+
+
+def test_projection_error_checks_its_sampling():
+    with pytest.raises(ValueError, match=r"^step_s: 0.5; expected"):
+        projection_error([], horizons_days=(1.0,), step_s=0.5)
+    with pytest.raises(ValueError, match=r"^horizons_days: "):
+        projection_error([], horizons_days=(), step_s=600.0)
