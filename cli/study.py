@@ -107,7 +107,7 @@ def _register_chapter6(studies) -> None:
     i.set_defaults(func=run_integrated)
 
 
-def _check6(args) -> tuple[Path | None, Path | None]:
+def _check6(args, figure_names: tuple[str, ...] = ()) -> tuple[Path | None, Path | None]:
     if args.runs < 1:
         raise InputError(f"--runs must be a positive integer; got {args.runs}")
     if args.seed < 0:
@@ -122,6 +122,8 @@ def _check6(args) -> tuple[Path | None, Path | None]:
         figs = Path(figs)
         if not figs.is_dir():
             raise InputError(f"--figures: {str(figs)!r} is not an existing directory")
+        for name in figure_names:  # each figure is a file of its own: refused if it exists, as -o is
+            check_output_file(figs / name, "--figures", writable=False, overwrite=args.overwrite)
     return out, figs
 
 
@@ -158,7 +160,9 @@ def run_detection(args) -> int:
 def run_estimation(args) -> int:
     from ssa.study.chapter6 import run_estimation_study
 
-    out, figs = _check6(args)
+    from ssa.study.chapter6.figures import ESTIMATION_FIGURES
+
+    out, figs = _check6(args, ESTIMATION_FIGURES)
     result = run_estimation_study(args.runs, args.seed, steps=args.steps)
     if figs is not None:
         from ssa.study.chapter6.figures import plot_estimation
@@ -171,7 +175,9 @@ def run_estimation(args) -> int:
 def run_integrated(args) -> int:
     from ssa.study.chapter6 import run_integrated_study
 
-    out, figs = _check6(args)
+    from ssa.study.chapter6.figures import INTEGRATED_FIGURES
+
+    out, figs = _check6(args, INTEGRATED_FIGURES)
     kappas, ce1s = _floats("--kappa", args.kappa), _floats("--ce1", args.ce1)
     result = run_integrated_study(args.runs, args.seed, steps=args.steps, kappas=kappas, ce1s=ce1s,
                                   reference=args.reference)

@@ -198,6 +198,14 @@ def test_cli_estimation_with_figures(tmp_path, capsys):
                  "-o", str(tmp_path / "e.csv")]) == 0
     assert sorted(p.name for p in tmp_path.glob("fig6_*.png")) == ["fig6_2.png", "fig6_3.png", "fig6_4.png"]
     assert "agrees with the seed" in capsys.readouterr().out
+    # a second run refuses to replace the figures (as -o refuses the table) unless --overwrite
+    before = {p.name: p.read_bytes() for p in tmp_path.glob("fig6_*.png")}
+    assert main(["study", "estimation", "--runs", "50", "--steps", "20", "--figures", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert "ssa-sim: error: --figures: " in err and "fig6_2.png' exists; give --overwrite" in err, err
+    assert {p.name: p.read_bytes() for p in tmp_path.glob("fig6_*.png")} == before
+    assert main(["study", "estimation", "--runs", "50", "--steps", "20", "--figures", str(tmp_path),
+                 "--overwrite"]) == 0
 
 
 def test_cli_integrated(tmp_path, capsys):
@@ -211,5 +219,9 @@ def test_cli_integrated_with_figures(tmp_path, capsys):
     assert main(["study", "integrated", "--runs", "5", "--steps", "60", "--kappa", "0.06", "--ce1", "0.16,1",
                  "--figures", str(tmp_path), "-o", str(tmp_path / "i.csv")]) == 0
     names = {p.name for p in tmp_path.glob("*.png")}
-    assert {"fig6_7_seed.png", "fig6_8_seed.png", "fig6_7_ce1_1.png", "fig6_8_ce1_1.png", "sensitivity.png"} <= names
+    from ssa.study.chapter6.figures import INTEGRATED_FIGURES
+
+    assert names == set(INTEGRATED_FIGURES)  # the names the CLI checks before it runs
+    assert main(["study", "integrated", "--runs", "5", "--steps", "60", "--kappa", "0.06", "--ce1", "0.16,1",
+                 "--figures", str(tmp_path)]) == 2
     assert len(Table.read_csv(tmp_path / "i.csv")) == 2

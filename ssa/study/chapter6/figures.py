@@ -33,6 +33,12 @@ def save(fig: Figure, path) -> Path:
     return path
 
 
+#: the files ``plot_estimation`` and ``write_integrated_figures`` write into their directory
+#: (the sensitivity map only for a study of more than one (kappa, c_e(1)) cell)
+ESTIMATION_FIGURES = ("fig6_2.png", "fig6_3.png", "fig6_4.png")
+INTEGRATED_FIGURES = ("fig6_7_seed.png", "fig6_8_seed.png", "fig6_7_ce1_1.png", "fig6_8_ce1_1.png", "sensitivity.png")
+
+
 def plot_estimation(study, outdir) -> list[Path]:
     """fig6_2.png, fig6_3.png, fig6_4.png in ``outdir``: top panel the seed's reading
     (measuring stops for good at the switch), bottom the re-evaluated reading."""
