@@ -326,6 +326,11 @@ def _open_input(src: Path):
     except RecordingError as exc:
         rec.close()
         raise InputError(f"input: {exc}") from None
+    scene = sorted({ch.topic for ch in rec.channels.values() if ch.topic.startswith("/foxglove/")})
+    if scene:
+        rec.close()
+        raise InputError(f"input: {str(src)!r} already has Foxglove scene topics ({', '.join(scene[:3])}"
+                         f"{', ...' if len(scene) > 3 else ''}): it is an export; export the original recording")
     return rec
 
 

@@ -298,6 +298,15 @@ def test_bad_paths_are_input_errors_and_leave_nothing(recording, tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["alias.mcap", "text.mcap"]
 
 
+def test_an_export_is_not_exported_again(exported, tmp_path):
+    """Exporting an export would add a second set of every Foxglove channel."""
+    _recording, out, _res = exported
+    with pytest.raises(InputError, match=r"^input: .*fox.mcap' already has Foxglove scene topics .*export the "
+                                         r"original recording"):
+        fx.export_foxglove(out, tmp_path / "again.mcap")
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_cli_export_foxglove(recording, tmp_path, capsys):
     out = tmp_path / "f.mcap"
     assert main(["export-foxglove", str(recording), str(out)]) == 0
