@@ -225,3 +225,18 @@ def test_cli_integrated_with_figures(tmp_path, capsys):
     assert main(["study", "integrated", "--runs", "5", "--steps", "60", "--kappa", "0.06", "--ce1", "0.16,1",
                  "--figures", str(tmp_path)]) == 2
     assert len(Table.read_csv(tmp_path / "i.csv")) == 2
+
+
+def test_detection_with_too_few_runs_for_two_samples_says_n_a_and_keeps_intervals_in_0_1():
+    """50 runs cannot give two 30-run samples: the range is 'n/a', never 'nan-nan **outside**';
+    E[p_hat]'s interval stays a probability's."""
+    from ssa.study.chapter6 import run_detection_study
+
+    study = run_detection_study(50, 0)
+    text = study.to_markdown()
+    assert "nan" not in text and "**outside**" not in text and "n/a" in text
+    assert "(n/a: fewer than 2 x 30 runs)" in text
+    t = study.table
+    assert np.all(np.asarray(t["mean_p_hat_lo"]) >= 0.0) and np.all(np.asarray(t["mean_p_hat_hi"]) <= 1.0)
+    assert np.all(np.asarray(t["mean_p_hat_lo"]) <= np.asarray(t["mean_p_hat"]))
+    assert np.all(np.asarray(t["mean_p_hat"]) <= np.asarray(t["mean_p_hat_hi"]))

@@ -70,18 +70,23 @@ class DetectionStudy:
 
             def rng30(name, seedcol, pct=False, i=i):
                 f = 100.0 if pct else 1.0
-                mark = "" if t[name + "_seed_inside"][i] == "yes" else " **outside**"
-                return f"{t[name + '_r30_lo'][i] * f:.4g}-{t[name + '_r30_hi'][i] * f:.4g}{mark}"
+                inside = t[name + "_seed_inside"][i]
+                if inside not in ("yes", "no"):  # fewer than two samples of seed_runs runs
+                    return "n/a"
+                mark = "" if inside == "yes" else " **outside**"
+                return f"{t[name + '_r30_lo'][i] * f:.4g}-{t[name + '_r30_hi'][i] * f:.4g}{' %' if pct else ''}{mark}"
 
             rows.append([t["table"][i], t["prior"][i], t["beta"][i], t["c_obs"][i], f"{t['pi_L'][i]:.4f}",
                          f"{t['pi_U'][i]:.4f}", ci("mean_p_hat"), f"{t['seed_mean_p_hat'][i]:.4f}",
                          rng30("mean_p_hat", "seed_mean_p_hat"),
                          ci("p_missed", True) + " %", f"{100 * t['seed_p_missed'][i]:.2f} %",
-                         rng30("p_missed", "seed_p_missed", True) + " %", ci("mean_observations"),
+                         rng30("p_missed", "seed_p_missed", True), ci("mean_observations"),
                          f"{t['seed_mean_observations'][i]:.2f}", rng30("mean_observations", "seed_mean_observations")])
         text = (f"Tables 6.1-6.3: single-cell sequential detection, c_d = (1, 0.3), true X = 1; {self.runs} runs per row "
                 f"(seed {self.seed}); the seed used 30. '{self.seed_runs}-run range': the central 95 % of the figure over "
-                f"independent {self.seed_runs}-run samples.\n\n")
+                f"independent {self.seed_runs}-run samples"
+                + (f" (n/a: fewer than 2 x {self.seed_runs} runs)" if self.runs < 2 * self.seed_runs else "")
+                + ".\n\n")
         return text + markdown(head, rows)
 
 
@@ -98,6 +103,7 @@ def run_detection_study(runs: int = 10_000, seed: int = 0, *, seed_runs: int = 3
         decided = res.decision != OBSERVE
         miss = res.missed
         m_p = mean_interval(res.p_hat)
+        m_p = (m_p[0], max(m_p[1], 0.0), min(m_p[2], 1.0))  # a mean of probabilities: the interval within [0, 1]
         m_miss = wilson_interval(int(miss.sum()), runs)
         m_obs = mean_interval(res.observations.astype(np.float64))
         row = dict(table=tab, prior=prior, beta=beta, c_obs=c_obs, pi_L=pi_l, pi_U=pi_u,
