@@ -79,6 +79,28 @@ def _split_set(argv: list[str]) -> str | None:
     return None
 
 
+def _leaf(parser: argparse.ArgumentParser, args) -> argparse.ArgumentParser:
+    """The (sub)parser that read ``args``: followed through each subcommand chosen."""
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            chosen = getattr(args, action.dest, None)
+            if chosen in action.choices:
+                return _leaf(action.choices[chosen], args)
+    return parser
+
+
+def _empty_argument(parser: argparse.ArgumentParser, args) -> str | None:
+    """The error for a text argument given as '' or blanks, or None: no argument of ssa-sim
+    means anything empty, and an empty path would silently fall back to a default or '.'."""
+    for action in _leaf(parser, args)._actions:
+        value = getattr(args, action.dest, None)
+        if isinstance(value, str) and not value.strip() and value is not action.default:
+            flag = max(action.option_strings, key=len) if action.option_strings else \
+                (action.metavar if isinstance(action.metavar, str) else action.dest)
+            return f"{flag}: {value!r} is empty; expected a value"
+    return None
+
+
 def _main(argv: list[str] | None) -> int:
     parser = build_parser()
     split = _split_set(list(sys.argv[1:] if argv is None else argv))
@@ -88,6 +110,10 @@ def _main(argv: list[str] | None) -> int:
     args = parser.parse_args(argv)
     if getattr(args, "func", None) is None:
         parser.print_help(sys.stderr)
+        return EXIT_INPUT
+    empty = _empty_argument(parser, args)
+    if empty is not None:
+        print(f"ssa-sim: error: {empty}", file=sys.stderr)
         return EXIT_INPUT
     try:
         return int(args.func(args) or 0)

@@ -105,7 +105,11 @@ def test_bad_output_paths_exit_2(recording, tmp_path, capsys, name):
 
 def test_an_empty_output_name_is_quoted_as_typed(recording, capsys):
     assert main(["plot", str(recording), "--figure", "metrics", "-o", ""]) == 2
-    assert "--output: ''; expected a file name ending in" in capsys.readouterr().err
+    assert "--output: '' is empty; expected a value" in capsys.readouterr().err
+    from ssa.viz import plots
+
+    with pytest.raises(ValueError, match=r"^output: ''; expected a file name ending in"):  # the library, as typed
+        plots.figure_format("")
 
 
 def test_map_animation_as_gif(recording, tmp_path, capsys):

@@ -272,3 +272,27 @@ def test_disk_full_during_the_run_exits_2_and_leaves_nothing(tmp_path, capsys, m
     err = capsys.readouterr().err
     assert code == 2 and f"--output: '{out}' could not be written (No space left on device)" in err
     assert list(tmp_path.iterdir()) == []
+
+
+@pytest.mark.parametrize("argv, flag", [
+    (["report", "REC", "-o", ""], "--output"),
+    (["replay", ""], "FILE"),
+    (["replay", "REC", "--cell", "3", "--csv", " "], "--csv"),
+    (["export-foxglove", "REC", ""], "OUT.mcap"),
+    (["catalog", "inspect", "TLE", "--epoch", ""], "--epoch"),
+    (["run", ""], "scenario"),
+    (["study", "seq-vs-fixed", "--csv", ""], "--csv"),
+    (["montecarlo", "sbss-paper", "--runs", "1", "--record-dir", ""], "--record-dir"),
+])
+def test_an_empty_argument_is_refused_naming_it(argv, flag, tmp_path, monkeypatch):
+    """Before, report -o '' wrote the default report and --epoch '' skipped the projection."""
+    from tests.mutants import run_cli
+
+    rec = tmp_path / "r.mcap"
+    rec.write_bytes(b"")
+    tle = Path(__file__).resolve().parents[2] / "data" / "catalogs" / "sgp4-ver.tle"
+    argv = [str(rec) if a == "REC" else str(tle) if a == "TLE" else a for a in argv]
+    monkeypatch.chdir(tmp_path)
+    code, _out, err = run_cli(argv)
+    assert code == 2 and err.startswith(f"ssa-sim: error: {flag}: ") and "is empty; expected a value" in err, err
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["r.mcap"]
