@@ -10,6 +10,7 @@ projects the selection into the plane and reports what the projection leaves out
 from __future__ import annotations
 
 import argparse
+import datetime as _dt
 import sys
 import warnings
 
@@ -68,16 +69,35 @@ def _common_args(p) -> None:
 
 
 def _epoch(text: str):
+    """--epoch as an astropy Time (utc), read as a scenario's epoch is: one line on an error."""
+    import warnings
+
     from astropy.time import Time
 
+    from ssa.scenario.limits import EPOCH_MAX, EPOCH_MIN
+    from ssa.scenario.simulation import epoch_datetime
+
     try:
-        t = Time(text, scale="utc")
-    except (ValueError, TypeError) as exc:
-        raise InputError(f"--epoch {text!r}: expected an ISO 8601 UTC time such as 2024-01-01T00:00:00 "
-                         f"({exc})") from None
-    if t.shape != ():
-        raise InputError(f"--epoch {text!r}: expected one time")
-    return t
+        dt = epoch_datetime(text)
+    except ValueError:
+        raise InputError(f"--epoch: {text!r}; expected an ISO 8601 UTC date-time such as 2024-01-01T00:00:00") \
+            from None
+    day = dt if dt is not None else _dt.datetime.fromisoformat(text.strip()[:10])
+    if not EPOCH_MIN <= day < EPOCH_MAX:
+        raise InputError(f"--epoch: {text!r}; expected an epoch from {EPOCH_MIN:%Y-%m-%d} to "
+                         f"{EPOCH_MAX:%Y-%m-%d} UTC")
+    with warnings.catch_warnings():  # ERFA's "dubious year" beyond its leap-second table: said by the projection
+        warnings.simplefilter("ignore")
+        return Time(dt, scale="utc") if dt is not None else Time(text, format="isot", scale="utc")
+
+
+def _isot(t) -> str:
+    """``t.utc.isot`` without ERFA's "dubious year" warning (an epoch beyond its leap-second table)."""
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return t.utc.isot
 
 
 def _read(args):
@@ -155,7 +175,7 @@ def run_inspect(args) -> int:
             objs = objects_from_catalog(sel, epoch)
         left = objs.rejected[len(cat.rejected):]
         out.append("")
-        out.append(f"projected at {epoch.utc.isot}: {len(objs)} object(s) "
+        out.append(f"projected at {_isot(epoch)}: {len(objs)} object(s) "
                    f"({int((objs.labels == 1).sum())} F, {int((objs.labels == 2).sum())} G), "
                    f"{len(left)} left out")
         out.extend(f"  {p}" for p in left)
@@ -192,7 +212,7 @@ def run_accuracy(args) -> int:
                                ids=sel.norad_ids, names=sel.names)
     hs = res.horizons_days
     print(f"catalog: {sel.source}, {len(sel)} object(s); epoch: "
-          f"{epoch.utc.isot if epoch is not None else 'each object at its element epoch'}; "
+          f"{_isot(epoch) if epoch is not None else 'each object at its element epoch'}; "
           f"grid of {args.grid_from} ({grid.n_cells} cells); samples every {args.step:g} s")
     head = "".join(f" {'lon err ' + format(h, 'g') + ' d':>12s}" for h in hs)
     head += "".join(f" {'cell ' + format(h, 'g') + ' d':>10s}" for h in hs)

@@ -246,7 +246,7 @@ def test_cli_exit_2_naming_file_line_and_field(tmp_path):
         ([str(tmp_path / "nope.tle")], "no such catalog file"),
         (["--regime", "geo", "--max-inclination", "200", str(bad)], "--max-inclination"),
         (["--name", "(", str(bad)], "not a valid regular expression"),
-        (["--epoch", "yesterday", str(bad)], "--epoch 'yesterday'"),
+        (["--epoch", "yesterday", str(bad)], "--epoch: 'yesterday'; expected an ISO 8601"),
     ]
     for args, words in cases:
         r = _cli("catalog", "inspect", *args)

@@ -279,3 +279,26 @@ def test_projection_error_checks_its_sampling():
         projection_error([], horizons_days=(1.0,), step_s=0.5)
     with pytest.raises(ValueError, match=r"^horizons_days: "):
         projection_error([], horizons_days=(), step_s=600.0)
+
+
+@pytest.mark.parametrize("epoch, words", [
+    ("garbage", "--epoch: 'garbage'; expected an ISO 8601 UTC date-time such as 2024-01-01T00:00:00"),
+    ("2006-13-40T00:00:00", "--epoch: '2006-13-40T00:00:00'; expected an ISO 8601"),
+    ("1900-01-01T00:00:00", "--epoch: '1900-01-01T00:00:00'; expected an epoch from 1970-01-01 to 2262-04-11 UTC"),
+])
+def test_catalog_epoch_errors_are_one_line(epoch, words):
+    from tests.mutants import run_cli
+
+    tle = Path(__file__).resolve().parents[2] / "data" / "catalogs" / "sgp4-ver.tle"
+    code, _out, err = run_cli(["catalog", "inspect", str(tle), "--epoch", epoch])
+    assert code == 2 and err.startswith(f"ssa-sim: error: {words}") and err.count("\n") == 1, err
+
+
+def test_a_far_epoch_prints_only_ssa_sim_lines():
+    """ERFA's "dubious year" (beyond its leap-second table) is not a raw Python warning on stderr."""
+    from tests.mutants import run_cli
+
+    tle = Path(__file__).resolve().parents[2] / "data" / "catalogs" / "sgp4-ver.tle"
+    for cmd in (["inspect"], ["accuracy", "--regime", "geo", "--days", "1"]):
+        code, _out, err = run_cli(["catalog", *cmd[:1], str(tle), *cmd[1:], "--epoch", "2200-01-01T00:00:00"])
+        assert code == 0 and all(line.startswith("ssa-sim: ") for line in err.splitlines()), err
