@@ -108,7 +108,7 @@ def _read(args):
                             name=args.name, norad_ids=tuple(args.norad or ()))
     except ValueError as exc:
         raise InputError(str(exc).replace("max_inclination_deg", "--max-inclination")
-                         .replace("name =", "--name")) from None
+                         .replace("name =", "--name").replace("norad_ids =", "--norad")) from None
     cat = read_catalog(args.file, format=args.format, on_error="refuse" if args.refuse else "skip", warn=False)
     return cat, cat.select(flt), flt
 

@@ -100,7 +100,11 @@ class CatalogFilter:
                 raise ValueError(f"max_inclination_deg = {self.max_inclination_deg!r}: expected 0..180 deg")
         if self.name is not None:
             _regex(self.name, "name")
-        object.__setattr__(self, "norad_ids", tuple(int(i) for i in self.norad_ids))
+        ids = tuple(int(i) for i in self.norad_ids)
+        bad_ids = [i for i in ids if not 0 <= i <= 2**31 - 1]
+        if bad_ids:
+            raise ValueError(f"norad_ids = {bad_ids[0]}: expected a catalog number 0 .. {2**31 - 1}")
+        object.__setattr__(self, "norad_ids", ids)
 
     def mask(self, names, regimes, inclination_deg, norad_ids) -> np.ndarray:
         """(N,) bool: which of N objects pass."""

@@ -247,6 +247,7 @@ def test_cli_exit_2_naming_file_line_and_field(tmp_path):
         (["--regime", "geo", "--max-inclination", "200", str(bad)], "--max-inclination"),
         (["--name", "(", str(bad)], "not a valid regular expression"),
         (["--epoch", "yesterday", str(bad)], "--epoch: 'yesterday'; expected an ISO 8601"),
+        (["--norad", "-5", str(bad)], "--norad -5: expected a catalog number 0 .. 2147483647"),
     ]
     for args, words in cases:
         r = _cli("catalog", "inspect", *args)
