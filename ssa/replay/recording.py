@@ -32,6 +32,10 @@ def open_recording(path: str | os.PathLike) -> Recording:
     index. A truncated file (a killed run: no summary/footer) opens with a
     :class:`RecordingWarning` naming the steps that were readable.
     """
+    if not isinstance(path, (str, os.PathLike)):
+        raise RecordingError(f"path: {path!r}; expected a path to an ssa-sim recording (.mcap file)")
+    if not os.fspath(path).strip():
+        raise RecordingError(f"path: {os.fspath(path)!r} is empty; expected a path to an ssa-sim recording")
     p = Path(path)
     if not p.exists():
         raise RecordingError(f"{p}: no such file")

@@ -7,6 +7,8 @@ a ``Recorder``; the replayed values must equal them exactly (float64 bits).
 
 from __future__ import annotations
 
+import re
+
 import csv
 import dataclasses
 import shutil
@@ -278,6 +280,13 @@ def test_csv_exports_have_a_header_with_units_and_round_trip(rec, tmp_path):
     assert _read_csv(tmp_path / "a.csv")[0][-3:] == ["in_view", "look", "decision"]
     with pytest.raises(InputError, match="directory"):
         m.to_csv(tmp_path)
+
+
+@pytest.mark.parametrize("path, words", [(None, "path: None; expected a path"), (123, "path: 123; expected a path"),
+                                         ("", "path: '' is empty")])
+def test_open_recording_names_a_bad_path(path, words):
+    with pytest.raises(RecordingError, match=rf"^{re.escape(words)}"):
+        open_recording(path)
 
 
 def test_csv_exports_never_replace_a_recording_and_an_existing_file_only_when_told(small, tmp_path):
