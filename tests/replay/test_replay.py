@@ -7,10 +7,9 @@ a ``Recorder``; the replayed values must equal them exactly (float64 bits).
 
 from __future__ import annotations
 
-import re
-
 import csv
 import dataclasses
+import re
 import shutil
 import warnings
 from pathlib import Path
