@@ -36,6 +36,13 @@ _MAX_STEP_NS = 1 << 62
 
 
 
+
+def _is_integer(value) -> bool:
+    """An int, a numpy integer or an integral float; not a bool or a text (which int() takes)."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer, float, np.floating)):
+        return False
+    return not isinstance(value, (float, np.floating)) or float(value).is_integer()
+
 class RecordingError(InputError):
     """The file is missing, not an MCAP file, not an ssa-sim recording, or damaged.
 
@@ -393,7 +400,7 @@ class RecordingIndex:
     def _sensor_row(self, sensor_id) -> int:
         try:
             sid = int(sensor_id)
-            ok = sid == sensor_id and sid in self._sid_list
+            ok = _is_integer(sensor_id) and sid == sensor_id and sid in self._sid_list
         except (ValueError, TypeError, OverflowError):
             ok = False
         if not ok:
@@ -404,11 +411,15 @@ class RecordingIndex:
         if sensor_id is None:
             return list(range(len(self._sid_list)))
         ids = [sensor_id] if np.ndim(sensor_id) == 0 else list(sensor_id)
-        return [self._sensor_row(s) for s in ids]
+        rows = [self._sensor_row(s) for s in ids]
+        if len(set(rows)) != len(rows):
+            twice = next(s for k, s in enumerate(ids) if rows[k] in rows[:k])
+            raise InputError(f"sensor_id: {twice!r} given twice in {ids!r}; expected distinct sensor ids")
+        return rows
 
     def _step_pos(self, step) -> int:
         try:
-            pos = self._pos.get(int(step)) if float(step) == int(step) else None
+            pos = self._pos.get(int(step)) if _is_integer(step) else None
         except (ValueError, TypeError, OverflowError):
             pos = None
         if pos is None:
@@ -418,7 +429,7 @@ class RecordingIndex:
 
     def _check_cell(self, cell) -> int:
         try:
-            ok = float(cell) == int(cell) and 0 <= int(cell) < self.n_cells
+            ok = _is_integer(cell) and 0 <= int(cell) < self.n_cells
         except (ValueError, TypeError, OverflowError):
             ok = False
         if not ok:

@@ -504,6 +504,24 @@ def test_step_out_of_range_names_the_range(rec, step):
         rec.step_view(step)
 
 
+def test_a_bool_or_a_numeric_text_is_not_taken_for_an_integer(rec):
+    """int() would read True as 1 and '3' as 3: the queries refuse them as they refuse 1.5."""
+    with pytest.raises(InputError, match=r"^step '3' is not in the recording"):
+        rec.belief(1, "3")
+    with pytest.raises(InputError, match=r"^sensor id True is not in the recording"):
+        rec.belief(True, 0)
+    with pytest.raises(InputError, match=r"^cell '5' is out of range"):
+        rec.cell_series("5")
+    np.testing.assert_array_equal(rec.belief(1, 2.0), rec.belief(1, 2))  # an integral float is that integer
+
+
+def test_a_sensor_given_twice_is_refused(rec):
+    with pytest.raises(InputError, match=r"^sensor_id: 1 given twice in \[1, 1\]"):
+        rec.beliefs(5, [1, 1])
+    with pytest.raises(InputError, match=r"given twice"):
+        rec.cell_series(5, sensor_id=[1, 1])
+
+
 def test_copy_of_a_recording_reads_the_same(small, tmp_path):
     shutil.copy(small.path, tmp_path / "copy.mcap")
     with open_recording(tmp_path / "copy.mcap") as r:
