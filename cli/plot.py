@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 from pathlib import Path
 
 from cli._common import add_overwrite, open_recording_warned
@@ -129,6 +130,9 @@ def _animate(rec, args, out: Path) -> int:
     if args.step is not None:
         raise InputError("--step: does not apply to an animation (use --frames)")
     n = min(rec.n_steps, 60 if args.frames is None else args.frames)
+    if args.frames is not None and args.frames > rec.n_steps:
+        print(f"ssa-sim: warning: --frames {args.frames}: the recording has {rec.n_steps} steps; one frame each",
+              file=sys.stderr)
     steps = np.unique(np.linspace(0, rec.n_steps - 1, n).round().astype(int)).tolist()
     if args.sensor is None and not len(rec.sensor_ids):
         raise InputError(f"{args.recording}: the recording has no sensors: no map to animate")

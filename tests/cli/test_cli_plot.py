@@ -112,6 +112,18 @@ def test_an_empty_output_name_is_quoted_as_typed(recording, capsys):
         plots.figure_format("")
 
 
+def test_more_frames_than_steps_is_said(recording, tmp_path, capsys):
+    from ssa.replay import open_recording
+
+    with open_recording(recording) as rec:
+        n = rec.n_steps
+    out = tmp_path / "map.gif"
+    assert main(["plot", str(recording), "--figure", "map", "--frames", str(n + 50), "-o", str(out)]) == 0
+    cap = capsys.readouterr()
+    assert f"ssa-sim: warning: --frames {n + 50}: the recording has {n} steps; one frame each" in cap.err
+    assert cap.out == f"wrote {out}: {n} frames\n"
+
+
 def test_map_animation_as_gif(recording, tmp_path, capsys):
     from PIL import Image
 
