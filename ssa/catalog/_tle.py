@@ -100,12 +100,12 @@ def split_records(text: str, source: str) -> tuple[list[RawRecord], list[Problem
                 name, name_no = "", None
                 i += 2
                 continue
-            problems.append(Problem(source, no, "line 2", "a TLE line 1 without its line 2 on the next line"))
+            problems.append(Problem(source, no, "line 2", "missing: a TLE line 1 without its line 2 on the next line"))
             name, name_no = "", None
             i += 1
             continue
         if _is_line(s, "2"):
-            problems.append(Problem(source, no, "line 1", "a TLE line 2 without its line 1 on the line before"))
+            problems.append(Problem(source, no, "line 1", "missing: a TLE line 2 without its line 1 on the line before"))
             name, name_no = "", None
             i += 1
             continue

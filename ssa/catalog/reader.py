@@ -241,8 +241,9 @@ def _dedupe(entries: list[ElementSet]) -> tuple[list[ElementSet], list[Problem]]
         t_old = old.satrec.jdsatepoch + old.satrec.jdsatepochF
         t_new = e.satrec.jdsatepoch + e.satrec.jdsatepochF
         newer = e if t_new > t_old else old
+        why = "the later epoch" if t_new != t_old else "the same epoch: the first one"
         notes.append(Problem(e.source, e.line, "catalog number",
                              f"{e.norad_id} appears again (first at line {old.line}); keeping the element set "
-                             f"of line {newer.line}, the later epoch"))
+                             f"of line {newer.line}, {why}"))
         keep[k] = newer
     return [e for e in keep if e is not None], notes
