@@ -95,6 +95,8 @@ def test_stray_lines(tmp_path):
     assert got == [(4, "line 2"), (5, ""), (6, "line 1")], cat.rejected
     assert "unexpected line" in cat.rejected[1].message
     assert [n.field for n in cat.notes] == ["catalog number"]  # 28626 twice: kept once, with a note
+    assert "the same epoch: the first one" in cat.notes[0].message  # the copy has the same epoch
+    assert "missing: a TLE line 1 without its line 2" in cat.rejected[0].message
     assert cat.norad_ids.tolist() == [28626]
 
 
