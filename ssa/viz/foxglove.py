@@ -297,7 +297,7 @@ def _check_paths(in_path, out_path, overwrite: bool) -> tuple[Path, Path]:
         raise InputError(f"input: {str(src)!r} does not exist or is not a file")
     with open(src, "rb") as fh:
         if fh.read(8) != b"\x89MCAP0\r\n":
-            raise InputError(f"input: {str(src)!r} is not an MCAP file (bad magic)")
+            raise InputError(f"input: {str(src)!r} is not an MCAP file (no MCAP magic at the start)")
     if dst.suffix != ".mcap":
         raise InputError(f"output: {str(dst)!r}: expected a file name ending in .mcap")
     check_output_file(dst, "output", writable=False, inputs=(src,), overwrite=overwrite)
