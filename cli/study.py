@@ -73,7 +73,7 @@ def _register_chapter6(studies) -> None:
         "detection",
         help="Tables 6.1-6.3: single-cell sequential detection with c_d = (1, 0.3) (seed 6.2.2.3)",
         description="The seed's Tables 6.1-6.3: one cell, true X = 1, c_d(0) = 1, c_d(1) = 0.3, varying the prior, "
-        "beta and c_obs. Prints thresholds, E[p_hat], P(missed detection) and mean observations with 95 %% intervals "
+        "beta and c_obs. Prints thresholds, E[p_hat], P(missed detection) and mean observations with 95 % intervals "
         "beside the seed's 30-run figures and the range of 30-run samples. See docs/estimation.md.",
     )
     _common6(d, 10_000)

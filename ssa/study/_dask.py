@@ -23,8 +23,9 @@ def _client(engine):
     if engine.address:
         try:
             client = Client(engine.address, timeout=f"{engine.connect_timeout_s}s")
-        except (OSError, TimeoutError, ValueError) as exc:
-            raise InputError(f"scheduler {engine.address}: cannot connect to a Dask scheduler there ({exc})") from None
+        except (OSError, TimeoutError, ValueError, MemoryError) as exc:  # MemoryError: a non-Dask server's bytes
+            raise InputError(f"scheduler {engine.address}: cannot connect to a Dask scheduler there "
+                             f"({type(exc).__name__}: {str(exc)[:200]})") from None
         return client, None
     cluster = LocalCluster(n_workers=engine.workers, processes=True, threads_per_worker=1, host="127.0.0.1",
                            dashboard_address=None, silence_logs=logging.ERROR)

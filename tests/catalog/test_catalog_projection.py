@@ -302,3 +302,14 @@ def test_a_far_epoch_prints_only_ssa_sim_lines():
     for cmd in (["inspect"], ["accuracy", "--regime", "geo", "--days", "1"]):
         code, _out, err = run_cli(["catalog", *cmd[:1], str(tle), *cmd[1:], "--epoch", "2200-01-01T00:00:00"])
         assert code == 0 and all(line.startswith("ssa-sim: ") for line in err.splitlines()), err
+
+
+def test_a_relative_catalog_path_falls_back_to_the_data_package(tmp_path, monkeypatch):
+    """docs/catalog.md's command, from any directory: catalogs/sgp4-ver.tle is the installed copy."""
+    from tests.mutants import run_cli
+
+    monkeypatch.chdir(tmp_path)
+    code, out, err = run_cli(["catalog", "accuracy", "catalogs/sgp4-ver.tle", "--regime", "geo", "--days", "1"])
+    assert code == 0 and "sgp4-ver.tle, 5 object(s)" in out, err
+    code, _out, err = run_cli(["catalog", "inspect", "catalogs/none.tle"])
+    assert code == 2 and "no such catalog file" in err
