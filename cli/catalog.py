@@ -22,7 +22,7 @@ from ssa.errors import InputError
 def register(sub: argparse._SubParsersAction) -> None:
     p = sub.add_parser(
         "catalog",
-        help="inspect a TLE / OMM catalog file (`catalog inspect FILE`)",
+        help="inspect a TLE / OMM catalog file, or compare the planar model with SGP4 (`catalog inspect|accuracy FILE`)",
         description="Read a catalog of element sets (TLE / 3LE, or CCSDS OMM as XML, KVN, JSON or CSV) and "
         "show what a scenario would load from it.",
     )
