@@ -76,12 +76,19 @@ def parse_sets(items) -> dict:
     return out
 
 
-def refuse_flag_and_set(sets: dict, flags: dict) -> None:
-    """InputError if a flag given (``flags``: flag -> (value or None, the scenario paths it
-    sets)) also comes as a ``--set`` of one of its paths: one of the two would be lost."""
+#: run's and montecarlo's flags that set a scenario value: flag -> (args attribute, the paths it sets)
+FLAG_PATHS = {"--duration": ("duration", ("simulation.duration_s", "simulation.duration_sidereal_days")),
+              "--step": ("step", ("simulation.step_s",)),
+              "--seed": ("seed", ("simulation.seed",))}
+
+
+def refuse_flag_and_set(sets: dict, args) -> None:
+    """InputError if a flag of :data:`FLAG_PATHS` given in ``args`` also comes as a ``--set``
+    of one of its paths: one of the two would be lost."""
     from ssa.scenario.overrides import parse_path
 
-    for flag, (value, paths) in flags.items():
+    for flag, (attr, paths) in FLAG_PATHS.items():
+        value = getattr(args, attr, None)
         if value is None:
             continue
         mine = [parse_path(p) for p in paths]

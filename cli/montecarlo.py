@@ -194,15 +194,12 @@ def run(args) -> int:
         warnings.simplefilter("always", ScenarioWarning)
         scenario = load_scenario(args.scenario)
         sets = parse_sets(args.set)
-        refuse_flag_and_set(sets, {"--duration": (args.duration, ("simulation.duration_s",
-                                                                  "simulation.duration_sidereal_days")),
-                                   "--step": (args.step, ("simulation.step_s",)),
-                                   "--seed": (args.seed, ("simulation.seed",))})
+        refuse_flag_and_set(sets, args)
         swept = _swept_paths(args.sweep)
         for path in sets:
-            if tuple(parse_path(path)) in swept:
-                raise InputError(f"--set {path}: also swept by --sweep {swept[tuple(parse_path(path))]}; "
-                                 "give one of them")
+            key = tuple(parse_path(path))
+            if key in swept:
+                raise InputError(f"--set {path}: also swept by --sweep {swept[key]}; give one of them")
         scenario = scenario_with(scenario, sets)
         scenario = scenario.with_overrides(duration_s=args.duration, step_s=args.step)
         with as_flags(FLAGS):

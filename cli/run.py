@@ -83,10 +83,7 @@ def run(args) -> int:
         source = args.builtin or args.scenario or DEFAULT_SCENARIO
         scenario = load_scenario(source)
         sets = parse_sets(args.set)
-        refuse_flag_and_set(sets, {"--duration": (args.duration, ("simulation.duration_s",
-                                                                  "simulation.duration_sidereal_days")),
-                                   "--step": (args.step, ("simulation.step_s",)),
-                                   "--seed": (args.seed, ("simulation.seed",))})
+        refuse_flag_and_set(sets, args)
         scenario = scenario_with(scenario, sets)
         scenario = scenario.with_overrides(duration_s=args.duration, step_s=args.step, seed=args.seed)
     for w in caught:

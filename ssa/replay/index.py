@@ -35,13 +35,12 @@ _RESULT_NAME = "ssa-sim-result"
 _MAX_STEP_NS = 1 << 62
 
 
-
-
 def _is_integer(value) -> bool:
     """An int, a numpy integer or an integral float; not a bool or a text (which int() takes)."""
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, np.integer, float, np.floating)):
         return False
     return not isinstance(value, (float, np.floating)) or float(value).is_integer()
+
 
 class RecordingError(InputError):
     """The file is missing, not an MCAP file, not an ssa-sim recording, or damaged.
