@@ -10,7 +10,6 @@ projects the selection into the plane and reports what the projection leaves out
 from __future__ import annotations
 
 import argparse
-import datetime as _dt
 import os
 import sys
 import warnings
@@ -76,18 +75,12 @@ def _epoch(text: str):
 
     from astropy.time import Time
 
-    from ssa.scenario.limits import EPOCH_MAX, EPOCH_MIN
-    from ssa.scenario.simulation import epoch_datetime
+    from ssa.scenario.simulation import check_epoch
 
     try:
-        dt = epoch_datetime(text)
-    except ValueError:
-        raise InputError(f"--epoch: {text!r}; expected an ISO 8601 UTC date-time such as 2024-01-01T00:00:00") \
-            from None
-    day = dt if dt is not None else _dt.datetime.fromisoformat(text.strip()[:10])
-    if not EPOCH_MIN <= day < EPOCH_MAX:
-        raise InputError(f"--epoch: {text!r}; expected an epoch from {EPOCH_MIN:%Y-%m-%d} to "
-                         f"{EPOCH_MAX:%Y-%m-%d} UTC")
+        dt = check_epoch(text)
+    except ValueError as exc:
+        raise InputError(f"--epoch: {text!r}; {exc}") from None
     with warnings.catch_warnings():  # ERFA's "dubious year" beyond its leap-second table: said by the projection
         warnings.simplefilter("ignore")
         return Time(dt, scale="utc") if dt is not None else Time(text, format="isot", scale="utc")

@@ -24,6 +24,12 @@ REC_HEADER = struct.Struct("<BQ")
 PARSE_ERRORS = (struct.error, UnicodeDecodeError, EOFError, ValueError, McapError)
 
 
+def starts_with_magic(path) -> bool:
+    """Whether the file at ``path`` opens with the MCAP magic (an MCAP file, whole or not)."""
+    with open(path, "rb") as fh:
+        return fh.read(len(MAGIC)) == MAGIC
+
+
 class McapFormatError(ValueError):
     """The file's MCAP structure is damaged or inconsistent (message says where)."""
 

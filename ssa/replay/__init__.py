@@ -14,7 +14,7 @@ Static facts (attributes)
     path, status ("completed" | "interrupted" | "failed" | "truncated"; "unknown" for a
     finished file without the ssa-sim result record), truncated (bool), metadata
     (dict[str, str], the ``ssa-sim`` record), result_metadata, scenario_text,
-    scenario_name, version, seed (int | None)
+    scenario_table(name) (one parsed table of it, or None), scenario_name, version, seed (int | None)
     n_steps (steps present), steps (T,) int64 step numbers, step_s [s], t_s (T,) [s],
     epoch_ns (Unix ns of t = 0), time_span_s, n_steps_planned, keyframe_every, keyframe_steps
     n_cells (N), n_states (K), n_rings, n_sectors, r_inner_km / r_outer_km /

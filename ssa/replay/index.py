@@ -354,6 +354,17 @@ class RecordingIndex:
         """The full scenario TOML the run was made from."""
         return self.metadata.get("scenario", "")
 
+    def scenario_table(self, name: str) -> dict | None:
+        """One top-level table of the recorded scenario (e.g. ``"tracking"``), parsed from its TOML;
+        None where the run's scenario has no such table or its text cannot be read (a foreign recording)."""
+        import tomllib
+
+        try:
+            table = tomllib.loads(self.scenario_text).get(name)
+        except (ValueError, RecursionError):  # TOMLDecodeError is a ValueError
+            return None
+        return table if isinstance(table, dict) else None
+
     @property
     def scenario_name(self) -> str:
         return self.metadata.get("scenario_name", "")

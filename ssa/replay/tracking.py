@@ -465,13 +465,8 @@ def summary_lines(rec) -> list[str]:
 def _budget(rec) -> str | None:
     """The run's looks budget from its recorded scenario (the effective configuration), or
     None where that text cannot say it (a foreign or damaged recording)."""
-    import tomllib
-
-    try:
-        tr = tomllib.loads(rec.scenario_text or "").get("tracking")
-    except (ValueError, AttributeError, TypeError, RecursionError):  # TOMLDecodeError is a ValueError
-        return None
-    if not isinstance(tr, dict):
+    tr = rec.scenario_table("tracking")
+    if tr is None:
         return None
     n, allocation = tr.get("looks_per_step"), tr.get("allocation", "risk")
     if not (n is None or (isinstance(n, int) and not isinstance(n, bool) and n >= 1)) or not isinstance(allocation, str):

@@ -33,16 +33,15 @@ def _write_rows(path, header: list[str], columns: list[np.ndarray], overwrite: b
     directory, an existing file unless ``overwrite``, and, even with ``overwrite``, a file
     that is an MCAP recording (a query's own source, most likely)."""
     from ssa.io.files import atomic_output, check_output_file
+    from ssa.io.mcap_records import starts_with_magic
 
     shown = os.fspath(path)
     if not str(shown).strip():
         raise InputError("path: '' is empty; expected a CSV file name")
     p = check_output_file(path, "path", writable=False, overwrite=overwrite)
-    if p.is_file():
-        with open(p, "rb") as fh:
-            if fh.read(8) == b"\x89MCAP0\r\n":
-                raise InputError(f"path: {shown!r} is an MCAP recording; expected a CSV file name (a CSV never "
-                                 "replaces a recording)")
+    if p.is_file() and starts_with_magic(p):
+        raise InputError(f"path: {shown!r} is an MCAP recording; expected a CSV file name (a CSV never "
+                         "replaces a recording)")
     try:
         with atomic_output(p) as tmp, open(tmp, "x", newline="", encoding="utf-8") as fh:
             w = csv.writer(fh)

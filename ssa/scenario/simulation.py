@@ -38,9 +38,18 @@ def epoch_datetime(value: str) -> _dt.datetime | None:
     return dt
 
 
-def _leap_second_day(value: str) -> _dt.datetime:
-    """The start of the day of a leap-second epoch text (for range checks)."""
-    return _dt.datetime.fromisoformat(value.strip()[:10])
+def check_epoch(value: str) -> _dt.datetime | None:
+    """An epoch text a recording can time-stamp -> naive UTC datetime (None for a leap second).
+
+    ValueError, whose message says what is expected, if the text is unreadable or falls outside
+    1970-01-01 .. 2262-04-11T23:47:16.854775 UTC (log times are int64 nanoseconds since 1970).
+    """
+    dt = epoch_datetime(value)
+    day = dt if dt is not None else _dt.datetime.fromisoformat(value.strip()[:10])  # a leap second's day
+    if not EPOCH_MIN <= day < EPOCH_MAX:
+        raise ValueError(f"expected an epoch from {EPOCH_MIN:%Y-%m-%d} to {EPOCH_MAX.isoformat()} UTC "
+                         "(recording log times are nanoseconds since 1970 in a signed 64-bit integer)")
+    return dt
 
 
 class Simulation(ScenarioModel):
@@ -67,11 +76,7 @@ class Simulation(ScenarioModel):
     @field_validator("epoch")
     @classmethod
     def _epoch_parses(cls, v: str) -> str:
-        dt = epoch_datetime(v)
-        day = dt if dt is not None else _leap_second_day(v)
-        if not EPOCH_MIN <= day < EPOCH_MAX:
-            raise ValueError(f"expected an epoch from {EPOCH_MIN:%Y-%m-%d} to {EPOCH_MAX.isoformat()} UTC "
-                             "(recording log times are nanoseconds since 1970 in a signed 64-bit integer)")
+        check_epoch(v)
         return v
 
     @model_validator(mode="after")

@@ -38,6 +38,7 @@ import numpy as np
 from orbits.constants import R_EARTH, R_GEO
 from ssa.errors import InputError
 from ssa.io.files import check_output_file
+from ssa.io.mcap_records import starts_with_magic
 from ssa.viz.palette import OKABE_ITO_RGB as _RGB, SCENE_CLASS_RGB as _CLASS_RGB, SENSOR_RGB as _SENSOR_RGB
 from ssa.viz.scene_geometry import (cell_triangles, circle_points, ellipse_axes, grid_segments,
                                     quaternion_z)
@@ -295,9 +296,8 @@ def _check_paths(in_path, out_path, overwrite: bool) -> tuple[Path, Path]:
     src, dst = Path(in_path), Path(out_path)
     if not src.is_file():
         raise InputError(f"input: {str(src)!r} does not exist or is not a file")
-    with open(src, "rb") as fh:
-        if fh.read(8) != b"\x89MCAP0\r\n":
-            raise InputError(f"input: {str(src)!r} is not an MCAP file (no MCAP magic at the start)")
+    if not starts_with_magic(src):
+        raise InputError(f"input: {str(src)!r} is not an MCAP file (no MCAP magic at the start)")
     if dst.suffix != ".mcap":
         raise InputError(f"output: {str(dst)!r}: expected a file name ending in .mcap")
     check_output_file(dst, "output", writable=False, inputs=(src,), overwrite=overwrite)

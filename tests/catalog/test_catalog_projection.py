@@ -282,9 +282,10 @@ def test_projection_error_checks_its_sampling():
 
 
 @pytest.mark.parametrize("epoch, words", [
-    ("garbage", "--epoch: 'garbage'; expected an ISO 8601 UTC date-time such as 2024-01-01T00:00:00"),
+    ("garbage", "--epoch: 'garbage'; expected an ISO 8601 UTC date-time such as \"2011-03-20T00:00:00\""),
     ("2006-13-40T00:00:00", "--epoch: '2006-13-40T00:00:00'; expected an ISO 8601"),
-    ("1900-01-01T00:00:00", "--epoch: '1900-01-01T00:00:00'; expected an epoch from 1970-01-01 to 2262-04-11 UTC"),
+    ("1900-01-01T00:00:00", "--epoch: '1900-01-01T00:00:00'; expected an epoch from 1970-01-01 to "
+     "2262-04-11T23:47:16.854775 UTC"),
 ])
 def test_catalog_epoch_errors_are_one_line(epoch, words):
     from tests.mutants import run_cli

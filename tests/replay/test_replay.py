@@ -105,6 +105,20 @@ def test_static_facts_match_the_world(small, rec):
     np.testing.assert_array_equal(rec.keyframe_steps, expected_kf)
 
 
+def test_scenario_table_reads_the_recorded_scenario(small, rec, monkeypatch):
+    import tomllib
+
+    written = tomllib.loads(small.world.metadata["scenario"])
+    assert written and all(rec.scenario_table(name) == table for name, table in written.items()
+                           if isinstance(table, dict))
+    assert rec.scenario_table("simulation") == written["simulation"]
+    assert rec.scenario_table("no-such-table") is None
+    monkeypatch.setitem(rec.metadata, "scenario", "[simulation\nbroken = ")  # a foreign writer's text
+    assert rec.scenario_table("simulation") is None
+    monkeypatch.setitem(rec.metadata, "scenario", "simulation = 3")  # a value, not a table
+    assert rec.scenario_table("simulation") is None
+
+
 # -- beliefs ---------------------------------------------------------------------------
 
 
