@@ -2,7 +2,8 @@
 
     python3 docs/studies/sbss_gamma.py [--runs 24] [--workers 2 | --dask-local 2] [--seed 1]
 
-Runs ``sbss-paper`` (2 sidereal days at 60 s steps) for gamma = 0.005, 0.01, 0.02, 0.05,
+Runs ``sbss-paper`` as it was then (2 sidereal days at 60 s steps, no completion criterion:
+:func:`study_scenario`) for gamma = 0.005, 0.01, 0.02, 0.05,
 0.1 with the same R seeds at every gamma, through :func:`ssa.study.run_study`, and writes
 
 - ``sbss_gamma_runs.csv``: one row per run (every metric of docs/montecarlo.md);
@@ -41,6 +42,21 @@ def wilson(k: int, n: int, z: float = 1.959964) -> tuple[float, float]:
     return c - h, c + h
 
 
+def study_scenario():
+    """sbss-paper as it was when this study was run: 60 s steps and no completion criterion.
+
+    The built-in scenario has since moved to 10 s steps with ``completion_entropy = 0.02``
+    (docs/studies/sbss/); under that criterion a cell is observed whenever in view until it
+    is complete, whatever gamma is, so a gamma sweep of today's default comes out flat.
+    """
+    from ssa.scenario import load_scenario, validate_data
+
+    data = load_scenario("sbss-paper").model_dump(exclude_none=True)
+    data["simulation"]["step_s"] = 60.0
+    del data["decision"]["completion_entropy"]
+    return validate_data(data, "sbss-paper (60 s steps, no completion criterion)")
+
+
 def main() -> int:
     from ssa.study import Engine, Table, aggregate, plot_metric, run_study
 
@@ -56,9 +72,7 @@ def main() -> int:
     engine = Engine.dask_local(args.dask_local) if args.dask_local else Engine.process(args.workers)
     out = Path(args.out)
 
-    from ssa.scenario import load_scenario
-
-    scenario = load_scenario("sbss-paper").with_overrides(duration_s=args.duration)
+    scenario = study_scenario().with_overrides(duration_s=args.duration)
     if args.from_csv:  # figures and tables again from the saved tables, no runs
         t = Table.read_csv(out / "sbss_gamma_runs.csv")
         series = Table.read_csv(out / "sbss_gamma_series.csv")
