@@ -228,14 +228,15 @@ def run(args) -> int:
     agg = res.aggregate(method=args.ci)
 
     if outputs["--output"] is not None:
-        res.table.write(outputs["--output"])
+        res.table.write(outputs["--output"], overwrite=True)  # checked above
     if outputs["--summary"] is not None:
-        agg.write(outputs["--summary"])
+        agg.write(outputs["--summary"], overwrite=True)
     if outputs["--series"] is not None and res.series is not None:
-        res.series.write(outputs["--series"])
+        res.series.write(outputs["--series"], overwrite=True)
     if outputs["--plot"] is not None:
         plot_metric(agg, metrics, plot_x, outputs["--plot"], title=f"{plan.scenario_name}",
-                    level_label="95 % interval" + (" (bootstrap)" if args.ci == "bootstrap" else " (t)"))
+                    level_label="95 % interval" + (" (bootstrap)" if args.ci == "bootstrap" else " (t)"),
+                    overwrite=True)
     for flag, path in outputs.items():
         if path is not None:
             print(f"wrote {path}", file=sys.stderr)

@@ -85,13 +85,14 @@ def main() -> int:
         info = {"runs": len(t), "per_gamma": args.runs, "seed": args.seed, "engine": res.report.engine,
                 "wall_s": round(ov["wall_s"], 1), "simulate_mean_s": round(ov["simulate_mean_s"], 3),
                 "failed": res.n_failed}
-        t.to_csv(out / "sbss_gamma_runs.csv")
-        series.to_csv(out / "sbss_gamma_series.csv")
+        t.to_csv(out / "sbss_gamma_runs.csv", overwrite=True)
+        series.to_csv(out / "sbss_gamma_series.csv", overwrite=True)
         (out / "sbss_gamma_run.json").write_text(json.dumps(info, indent=1) + "\n")
     agg = aggregate(t, ["point", "decision.gamma"], [c for c in t.columns[6:]])
-    agg.to_csv(out / "sbss_gamma_summary.csv")
+    agg.to_csv(out / "sbss_gamma_summary.csv", overwrite=True)
     plot_metric(agg, ["missed", "false", "misclassified", "observations"], "decision.gamma", out / "sbss_gamma.png",
-                title=f"sbss-paper, 2 sidereal days at 60 s steps, {args.runs} runs per gamma (seed {args.seed})")
+                title=f"sbss-paper, 2 sidereal days at 60 s steps, {args.runs} runs per gamma (seed {args.seed})",
+                overwrite=True)
 
     import matplotlib
 

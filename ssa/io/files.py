@@ -12,8 +12,8 @@ from typing import Iterator
 
 from ssa.errors import InputError
 
-#: how a user allows replacing an existing output (the CLI's flag)
-OVERWRITE_HINT = "give --overwrite to replace it"
+#: how a user allows replacing an existing output: the CLI's flag, the library's argument
+OVERWRITE_HINT = "give --overwrite (overwrite=True in Python) to replace it"
 
 
 def same_file(a: str | os.PathLike, b: str | os.PathLike) -> bool:
@@ -71,6 +71,27 @@ def _check_output_file(p: Path, shown: str, flag: str, suffixes, writable: bool,
         with open(trial, "xb"):
             pass
         trial.unlink(missing_ok=True)
+
+
+def check_data_output(path: str | os.PathLike, flag: str = "path", *, overwrite: bool = False) -> Path:
+    """``path`` for a data file derived from recordings (CSV, Parquet, a figure), checked as
+    :func:`check_output_file` does, and refused, even with ``overwrite``, where it is an
+    MCAP file: a table written there would destroy a recording (a query's own source)."""
+    from ssa.io.mcap_records import starts_with_magic
+
+    shown = os.fspath(path) if isinstance(path, (str, os.PathLike)) else path
+    if not isinstance(shown, str):
+        raise InputError(f"{flag}: {shown!r}; expected a file name")
+    if not shown.strip():
+        raise InputError(f"{flag}: {shown!r} is empty; expected a file name")
+    try:
+        recording = Path(path).is_file() and starts_with_magic(path)
+    except OSError:  # unreadable: check_output_file says what is wrong with it
+        recording = False
+    if recording:
+        raise InputError(f"{flag}: {shown!r} is an MCAP recording; expected another file name (a data file "
+                         "never replaces a recording)")
+    return check_output_file(path, flag, writable=False, overwrite=overwrite)
 
 
 def partial_path(path: str | os.PathLike, pid: int | None = None) -> Path:

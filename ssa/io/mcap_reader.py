@@ -122,6 +122,10 @@ class McapFile:
     def close(self) -> None:
         self._fh.close()
 
+    @property
+    def closed(self) -> bool:
+        return self._fh.closed
+
     def __enter__(self) -> McapFile:
         return self
 

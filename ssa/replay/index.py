@@ -64,6 +64,9 @@ def guarded(what: str):
     def wrap(fn):
         @functools.wraps(fn)
         def inner(self, *args, **kwargs):
+            if self._f.closed:
+                raise RecordingError(f"{self.path}: the recording is closed (its with-block has ended, or close() "
+                                     "was called); open it again with open_recording")
             try:
                 return fn(self, *args, **kwargs)
             except InputError:

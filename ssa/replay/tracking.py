@@ -371,11 +371,18 @@ def track_errors(rec) -> TrackErrors:
                        sigma_xy=np.sqrt(var), sigma_r=np.sqrt(var.sum(axis=1)))
 
 
-@guarded("computing the NEES")
 def nees(rec, confidence: float = 0.95) -> Nees:
     """NEES e^T P^-1 e of every track row (e = state - truth position and velocity, 4 dof), and
     per step the mean over the confirmed tracks with an object and the chi-square
     ``confidence`` interval of a mean of that many values (``ssa.track.consistency``)."""
+    if isinstance(confidence, bool) or not isinstance(confidence, (int, float, np.floating)) \
+            or not 0.0 < confidence < 1.0:
+        raise InputError(f"confidence: {confidence!r}; expected a probability strictly between 0 and 1")
+    return _nees(rec, float(confidence))
+
+
+@guarded("computing the NEES")
+def _nees(rec, confidence: float) -> Nees:
     data = tracking_data(rec)
     has, truth = _truth_states(rec, data)
     rows = data.tracks

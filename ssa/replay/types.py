@@ -32,23 +32,16 @@ def _write_rows(path, header: list[str], columns: list[np.ndarray], overwrite: b
     Refused (``InputError`` naming ``path``): an empty path, a directory, a missing parent
     directory, an existing file unless ``overwrite``, and, even with ``overwrite``, a file
     that is an MCAP recording (a query's own source, most likely)."""
-    from ssa.io.files import atomic_output, check_output_file
-    from ssa.io.mcap_records import starts_with_magic
+    from ssa.io.files import atomic_output, check_data_output
 
-    shown = os.fspath(path)
-    if not str(shown).strip():
-        raise InputError("path: '' is empty; expected a CSV file name")
-    p = check_output_file(path, "path", writable=False, overwrite=overwrite)
-    if p.is_file() and starts_with_magic(p):
-        raise InputError(f"path: {shown!r} is an MCAP recording; expected a CSV file name (a CSV never "
-                         "replaces a recording)")
+    p = check_data_output(path, "path", overwrite=overwrite)
     try:
         with atomic_output(p) as tmp, open(tmp, "x", newline="", encoding="utf-8") as fh:
             w = csv.writer(fh)
             w.writerow(header)
             w.writerows(zip(*(np.asarray(c).tolist() for c in columns)))
     except OSError as exc:
-        raise InputError(f"path: {shown!r} cannot be written ({exc.strerror or exc})") from None
+        raise InputError(f"path: {os.fspath(path)!r} cannot be written ({exc.strerror or exc})") from None
 
 
 @dataclass(frozen=True)

@@ -11,12 +11,12 @@ from __future__ import annotations
 
 import io
 import os
-from pathlib import Path
 from typing import Sequence
 
 import numpy as np
 
-from ssa.io.files import write_atomic
+from ssa.errors import InputError
+from ssa.io.files import check_data_output, write_atomic
 from ssa.study.table import Table
 from ssa.viz.palette import LINE_STYLES, MARKERS, sensor_colour
 
@@ -26,12 +26,20 @@ def _numeric(values: np.ndarray) -> bool:
 
 
 def plot_metric(agg: Table, metrics: str | Sequence[str], x: str | None, path: str | os.PathLike, *,
-                title: str = "", level_label: str = "95 % interval") -> None:
-    """Write ``metric_figure(agg, metrics, x, ...)`` to ``path`` (format by extension, default png),
-    through a temporary file so a failure leaves no half file and any earlier file untouched."""
+                title: str = "", level_label: str = "95 % interval", overwrite: bool = False) -> None:
+    """Write ``metric_figure(agg, metrics, x, ...)`` to ``path`` (.png, .svg or .pdf), through a
+    temporary file so a failure leaves no half file and any earlier file untouched. An existing
+    file is replaced only with ``overwrite``, and an MCAP recording never (InputError)."""
+    from ssa.viz.plots import figure_format
+
+    check_data_output(path, "path", overwrite=overwrite)
+    try:
+        fmt = figure_format(path)
+    except ValueError as exc:
+        raise InputError(str(exc).replace("output:", "path:", 1)) from None
     fig = metric_figure(agg, metrics, x, title=title, level_label=level_label)
     buf = io.BytesIO()
-    fig.savefig(buf, dpi=120, format=Path(path).suffix[1:].lower() or "png")
+    fig.savefig(buf, dpi=120, format=fmt)
     write_atomic(path, buf.getvalue())
 
 

@@ -21,7 +21,7 @@ from typing import Callable, Iterable, Mapping, Sequence
 
 import numpy as np
 
-from ssa.io.files import atomic_output, write_atomic
+from ssa.io.files import atomic_output, check_data_output, write_atomic
 
 
 def _column(values: Sequence) -> np.ndarray:
@@ -103,8 +103,11 @@ class Table:
 
     # -- output ----------------------------------------------------------------------
 
-    def to_csv(self, path: str | os.PathLike | None = None) -> str:
-        """CSV text with a header row; written atomically to ``path`` if given."""
+    def to_csv(self, path: str | os.PathLike | None = None, *, overwrite: bool = False) -> str:
+        """CSV text with a header row; written atomically to ``path`` if given. An existing
+        file is replaced only with ``overwrite``, and an MCAP recording never (InputError)."""
+        if path is not None:
+            check_data_output(path, "path", overwrite=overwrite)
         out = io.StringIO()
         w = csv.writer(out, lineterminator="\n")
         w.writerow(self.columns)
@@ -130,19 +133,20 @@ class Table:
             cols[name] = _parse_column(cells)
         return cls(cols)
 
-    def to_parquet(self, path: str | os.PathLike) -> None:
-        """Write Parquet (needs pyarrow; an ImportError says so)."""
+    def to_parquet(self, path: str | os.PathLike, *, overwrite: bool = False) -> None:
+        """Write Parquet (needs pyarrow; an ImportError says so); existing files as :meth:`to_csv`."""
+        check_data_output(path, "path", overwrite=overwrite)
         pa, pq = parquet_modules()
         tbl = pa.table({c: (a.tolist() if a.dtype == object else a) for c, a in self._cols.items()})
         with atomic_output(path) as tmp:
             pq.write_table(tbl, str(tmp))
 
-    def write(self, path: str | os.PathLike) -> None:
-        """CSV, or Parquet for a ``.parquet`` name."""
+    def write(self, path: str | os.PathLike, *, overwrite: bool = False) -> None:
+        """CSV, or Parquet for a ``.parquet`` name; existing files as :meth:`to_csv`."""
         if str(path).endswith(".parquet"):
-            self.to_parquet(path)
+            self.to_parquet(path, overwrite=overwrite)
         else:
-            self.to_csv(path)
+            self.to_csv(path, overwrite=overwrite)
 
     def __repr__(self) -> str:
         return f"Table({self._n} rows x {len(self._cols)} columns: {', '.join(self.columns[:8])}" + \

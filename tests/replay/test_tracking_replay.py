@@ -166,6 +166,22 @@ def test_nees_by_hand_and_its_band(rec, raw):
     assert np.all(np.isnan(ne.mean_confirmed[idle])) and np.all(np.isnan(ne.band[idle]))
 
 
+@pytest.mark.parametrize("confidence", [1.5, 0.0, 1.0, float("nan"), True, "0.9", None])
+def test_a_bad_nees_confidence_is_named_not_called_damage(rec, confidence):
+    with pytest.raises(InputError, match=r"^confidence: .*expected a probability strictly between 0 and 1") as info:
+        trk.nees(rec, confidence=confidence)
+    assert "damaged" not in str(info.value)
+
+
+def test_queries_on_a_closed_recording_say_it_is_closed(tracking_path):
+    with open_recording(tracking_path) as r:
+        pass
+    for query in (r.metrics, r.summary, lambda: r.cell_series(0), lambda: trk.nees(r), lambda: trk.looks(r)):
+        with pytest.raises(InputError, match="the recording is closed") as info:
+            query()
+        assert "damaged" not in str(info.value)
+
+
 def test_custody_timeline_and_fraction_after_the_first_track(rec, raw):
     cu = trk.custody_timeline(rec)
     r = _raw_tracks(raw)

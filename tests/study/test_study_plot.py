@@ -37,6 +37,28 @@ def test_unknown_metric(tmp_path):
     assert not list(tmp_path.iterdir())
 
 
+def test_an_existing_file_only_when_told_a_recording_never_a_bad_format_named(tmp_path):
+    from ssa.errors import InputError
+    from ssa.io.mcap_records import MAGIC
+
+    agg = aggregate(_table([0] * 6), by=["point"], metrics=["m"])
+    out, rec = tmp_path / "p.png", tmp_path / "run.mcap"
+    out.write_bytes(b"a user's figure")
+    rec.write_bytes(MAGIC + b"a recording")
+    with pytest.raises(InputError, match=r"^path: .*p.png' exists; give --overwrite \(overwrite=True in Python\)"):
+        plot_metric(agg, "m", None, out)
+    assert out.read_bytes() == b"a user's figure"
+    plot_metric(agg, "m", None, out, overwrite=True)
+    assert out.read_bytes()[:8] == PNG
+    for overwrite in (False, True):
+        with pytest.raises(InputError, match=r"^path: .*run.mcap' is an MCAP recording"):
+            plot_metric(agg, "m", None, rec, overwrite=overwrite)
+    assert rec.read_bytes() == MAGIC + b"a recording"
+    with pytest.raises(InputError, match=r"^path: .*p.mcap'; expected a file name ending in .png, .svg, .pdf"):
+        plot_metric(agg, "m", None, tmp_path / "p.mcap")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["p.png", "run.mcap"]
+
+
 def _zero_count_table(x):
     """Two sweep points of a count that is zero in every run (the -0.04..0.04 axis of old) and one that varies."""
     return Table({"point": [0, 0, 1, 1], "p": x, "status": ["ok"] * 4,

@@ -97,6 +97,30 @@ def test_csv_round_trip_exact(tmp_path):
     assert list(tmp_path.iterdir()) == [path]  # no temporary file left behind
 
 
+@pytest.mark.parametrize("write", ["to_csv", "write"])
+def test_an_existing_file_is_replaced_only_when_told_and_a_recording_never(tmp_path, write):
+    from ssa.errors import InputError
+    from ssa.io.mcap_records import MAGIC
+
+    t = Table({"point": [0, 1], "v": [0.5, 1.5]})
+    out, rec = tmp_path / "t.csv", tmp_path / "run.mcap"
+    out.write_text("a user's table")
+    rec.write_bytes(MAGIC + b"a recording")
+    with pytest.raises(InputError, match=r"^path: .*t.csv' exists; give --overwrite \(overwrite=True in Python\)"):
+        getattr(t, write)(out)
+    assert out.read_text() == "a user's table"
+    getattr(t, write)(out, overwrite=True)
+    assert Table.read_csv(out).equals(t)
+    for overwrite in (False, True):
+        with pytest.raises(InputError, match=r"^path: .*run.mcap' is an MCAP recording"):
+            getattr(t, write)(rec, overwrite=overwrite)
+    assert rec.read_bytes() == MAGIC + b"a recording"
+    with pytest.raises(InputError, match=r"^path: '' is empty"):
+        t.to_csv("")
+    assert t.to_csv() == out.read_text()  # no path: the text only
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["run.mcap", "t.csv"]
+
+
 def test_equals_and_from_rows():
     rows = [{"a": 1, "b": 2.0}, {"a": 2, "c": "x"}]
     t = Table.from_rows(rows)

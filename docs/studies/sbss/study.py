@@ -123,7 +123,7 @@ def main() -> int:
         cols["seed"] += [int(s) for s in r["seed"]]
         for c in COLUMNS:
             cols[c] += [float(x) for x in r[c]]
-    Table(cols).write(runs_csv)
+    Table(cols).write(runs_csv, overwrite=True)
     text = table(rows)
     (out / "table.md").write_text(text + "\n")
     print(text)

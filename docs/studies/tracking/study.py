@@ -566,7 +566,7 @@ def main() -> int:
                         keep = ~((np.asarray(t["scenario"]) == sc) & (np.asarray(t["config"]) == c))
                         old = t.select(keep).rows()
                     if old or new:
-                        Table.from_rows([*old, *new]).write(path)
+                        Table.from_rows([*old, *new]).write(path, overwrite=True)
                 print(f"{sc} {c}: done", file=sys.stderr)
     runs = Table.read_csv(runs_csv)
     text = tables(runs)
