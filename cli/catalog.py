@@ -10,10 +10,8 @@ projects the selection into the plane and reports what the projection leaves out
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 import warnings
-from pathlib import Path
 
 from ssa.errors import InputError
 
@@ -104,15 +102,7 @@ def _read(args):
     except ValueError as exc:
         raise InputError(str(exc).replace("max_inclination_deg", "--max-inclination")
                          .replace("name =", "--name").replace("norad_ids =", "--norad")) from None
-    path = args.file
-    if not os.path.exists(path):  # as a scenario's catalog path: else the installed data package's copy
-        from ssa.scenario.catalogs import resolve_path
-
-        try:
-            path = str(resolve_path(path, Path.cwd()))
-        except ValueError:
-            pass  # read_catalog names the missing file
-    cat = read_catalog(path, format=args.format, on_error="refuse" if args.refuse else "skip", warn=False)
+    cat = read_catalog(args.file, format=args.format, on_error="refuse" if args.refuse else "skip", warn=False)
     return cat, cat.select(flt), flt
 
 

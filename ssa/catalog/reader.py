@@ -26,6 +26,7 @@ from sgp4.api import Satrec
 from ssa.catalog import _omm, _tle
 from ssa.catalog._problems import CatalogError, CatalogWarning, Problem
 from ssa.catalog.filters import CatalogFilter, regime_of
+from ssa.data import data_dir
 
 #: largest catalog file read [bytes]; the full public catalog as 3LE is about 7 MB, as OMM XML about 60 MB
 MAX_CATALOG_BYTES = 64 * 1024 * 1024
@@ -164,7 +165,8 @@ def read_catalog(path, *, format: str | None = None, on_error: str = "skip", ver
                  max_bytes: int = MAX_CATALOG_BYTES, warn: bool = True) -> Catalog:
     """Read one catalog file.
 
-    path : the file (str or Path)
+    path : the file (str or Path); a relative path not found from the working directory is
+        looked up in the installed data package (``catalogs/sgp4-ver.tle``)
     format : ``"tle"`` (TLE or 3LE), ``"xml"``, ``"kvn"``, ``"json"``, ``"csv"`` (OMM); None
         = from the file name ending (.tle .3le .2le .txt, .xml, .kvn .omm, .json, .csv),
         else from the content
@@ -178,8 +180,10 @@ def read_catalog(path, *, format: str | None = None, on_error: str = "skip", ver
         raise ValueError(f"on_error = {on_error!r}: expected one of {', '.join(ON_ERROR)}")
     if format is not None and format not in FORMATS:
         raise ValueError(f"format = {format!r}: expected one of {', '.join(FORMATS)}")
-    p = Path(os.fspath(path))
+    p = Path(os.fspath(path)).expanduser()
     source = str(path)
+    if not p.is_absolute() and not p.exists() and (data_dir() / p).is_file():
+        p = data_dir() / p  # as a scenario's catalog path: the installed data package's copy
     text = _read_text(p, source, max_bytes)
     if not text.strip():
         raise CatalogError(f"{source}: empty file, no element sets")

@@ -15,9 +15,9 @@ import math
 import tomllib
 from dataclasses import dataclass
 from functools import lru_cache
-from importlib import resources
 
 from ssa.catalog._problems import CatalogError
+from ssa.data import data_dir
 
 
 @dataclass(frozen=True)
@@ -83,7 +83,7 @@ def _parse(text: str, source: str) -> dict[str, Site]:
 
 @lru_cache(maxsize=1)
 def _builtin() -> dict[str, Site]:
-    f = resources.files("ssa.data") / "sites.toml"
+    f = data_dir() / "sites.toml"
     return _parse(f.read_text(encoding="utf-8"), "sites.toml")
 
 

@@ -26,12 +26,12 @@ import os
 import re
 import warnings
 from collections import OrderedDict
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
 from pydantic import Field, ValidationInfo, field_validator
 
+from ssa.data import data_dir
 from ssa.scenario._problems import NO_VALUE, FieldProblem, problem
 from ssa.scenario.fields import ScenarioModel
 from ssa.scenario.limits import MAX_ID
@@ -64,11 +64,6 @@ class LabelPattern(ScenarioModel):
     @classmethod
     def _pattern(cls, v: str) -> str:
         return _regex(v, "a name pattern")
-
-
-def data_dir() -> Path:
-    """The installed data package ``ssa.data`` (``data/`` of the source tree)."""
-    return Path(str(resources.files("ssa.data")))
 
 
 def base_dir_of(source: str) -> Path:

@@ -206,7 +206,7 @@ LEVEL = 0.95
 OK, FAILED, NOT_RUN = "ok", "failed", "not run"
 #: what a metric is, for its interval: a count per run (non-negative integers), a 0/1
 #: outcome per run (its mean is a proportion of runs), or any other number
-KINDS = ("count", "proportion", "continuous")
+KINDS = ("count", "proportion", "fraction", "continuous")
 
 
 def _finite_or_trivial(values) -> tuple[np.ndarray, tuple | None]:
@@ -308,11 +308,24 @@ def bootstrap_interval(values: np.ndarray, level: float = LEVEL, *, resamples: i
     return mean, sd, min(lo, mean), max(hi, mean), int(v.size)
 
 
+def fraction_interval(values: np.ndarray, level: float = LEVEL) -> tuple[float, float, float, float, int]:
+    """(mean, std, low, high, n) like :func:`t_interval`, for values that are fractions in
+    [0, 1] (a share of time per run): the Student-t interval clipped to [0, 1]."""
+    v, early = _finite_or_trivial(values)
+    if early is not None:
+        return early
+    if np.any((v < 0) | (v > 1)):
+        raise ValueError(f"fractions must lie in [0, 1]; got {float(v[(v < 0) | (v > 1)][0])!r}")
+    mean, sd, lo, hi, n = t_interval(v, level)
+    return mean, sd, max(lo, 0.0), min(hi, 1.0), n
+
+
 def interval(values: np.ndarray, kind: str = "continuous", level: float = LEVEL, *, method: str = "t",
              resamples: int = 2000, rng: np.random.Generator | None = None) -> tuple[float, float, float, float, int]:
     """(mean, std, low, high, n) of the finite values, by ``method``: "t" gives the
-    interval of the ``kind`` (:func:`count_interval`, :func:`proportion_interval` or
-    :func:`t_interval`); "bootstrap" gives :func:`bootstrap_interval` for every kind."""
+    interval of the ``kind`` (:func:`count_interval`, :func:`proportion_interval`,
+    :func:`fraction_interval` or :func:`t_interval`); "bootstrap" gives
+    :func:`bootstrap_interval` for every kind."""
     if kind not in KINDS:
         raise ValueError(f"kind must be one of {', '.join(KINDS)}; got {kind!r}")
     if method == "bootstrap":
@@ -324,6 +337,8 @@ def interval(values: np.ndarray, kind: str = "continuous", level: float = LEVEL,
         return count_interval(values, level)
     if kind == "proportion":
         return proportion_interval(values, level)
+    if kind == "fraction":
+        return fraction_interval(values, level)
     return t_interval(values, level)
 
 
@@ -340,7 +355,8 @@ def aggregate(table: Table, by: Sequence[str], metrics: Sequence[str] | None = N
     time to first correct decision is NaN in runs where it never happened, and ``_n``
     says in how many runs it did). ``metrics``: default every float column not in ``by``.
     ``kinds``: each metric's kind (a mapping or a function of the name; default and
-    missing: "continuous").
+    missing: "continuous"; ``ssa.study.montecarlo.metric_kind`` knows a study's metrics,
+    as :meth:`StudyResult.aggregate` uses).
     """
     if method not in ("t", "bootstrap"):
         raise ValueError(f"method must be 't' or 'bootstrap'; got {method!r}")

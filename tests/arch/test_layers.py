@@ -16,7 +16,7 @@ TOPS = ("orbits", "sensors", "ssa", "cli")
 LAYERS = [
     ("orbits",),
     ("sensors",),
-    ("ssa.errors", "ssa.version"),
+    ("ssa.errors", "ssa.version", "ssa.data"),  # ssa.data: the data package (data/), a leaf
     ("ssa.core", "ssa.catalog"),
     ("ssa.track",),  # tracking kernels: filter, association, allocation (on ssa.core)
     ("ssa.scenario",),

@@ -224,8 +224,9 @@ def test_site_file_errors(tmp_path):
 
 
 def test_catalog_package_imports_only_its_layer():
-    """ssa.catalog may import orbits, numpy, scipy, astropy, sgp4, ssa.errors and the label
-    codes of ssa.core only (and the stdlib)."""
+    """ssa.catalog may import orbits, numpy, scipy, astropy, sgp4, ssa.errors, the label
+    codes of ssa.core and the data package ssa.data (a leaf: it imports nothing of ssa) only
+    (and the stdlib)."""
     import ast
     import sys
     from pathlib import Path
@@ -247,7 +248,7 @@ def test_catalog_package_imports_only_its_layer():
                 top = name.split(".")[0]
                 seen.add(top)
                 ok = (top in third or top in sys.stdlib_module_names or top == "__future__"
-                      or name in ("ssa.errors", "ssa.core.labels", "ssa.catalog") or name.startswith("ssa.catalog."))
+                      or name in ("ssa.errors", "ssa.core.labels", "ssa.catalog", "ssa.data") or name.startswith("ssa.catalog."))
                 assert ok, f"{path.name} imports {name}"
     assert {"sgp4", "astropy", "numpy", "orbits"} <= seen
 
@@ -314,3 +315,16 @@ def test_a_relative_catalog_path_falls_back_to_the_data_package(tmp_path, monkey
     assert code == 0 and "sgp4-ver.tle, 5 object(s)" in out, err
     code, _out, err = run_cli(["catalog", "inspect", "catalogs/none.tle"])
     assert code == 2 and "no such catalog file" in err
+
+
+def test_the_library_reader_falls_back_to_the_data_package_too(tmp_path, monkeypatch):
+    from ssa.catalog import read_catalog
+
+    installed = read_catalog(Path(__file__).resolve().parents[2] / "data" / "catalogs" / "sgp4-ver.tle", warn=False)
+    monkeypatch.chdir(tmp_path)
+    found = read_catalog("catalogs/sgp4-ver.tle", warn=False)
+    assert [e.norad_id for e in found.entries] == [e.norad_id for e in installed.entries] and found.entries
+    (tmp_path / "catalogs").mkdir()  # a file of the user's own, where the path names it, comes first
+    data = (Path(__file__).resolve().parents[2] / "data" / "catalogs" / "sgp4-ver.tle").read_text()
+    (tmp_path / "catalogs" / "sgp4-ver.tle").write_text("\n".join(data.splitlines()[:3]) + "\n")  # object 5 alone
+    assert [e.norad_id for e in read_catalog("catalogs/sgp4-ver.tle", warn=False).entries] == [5]

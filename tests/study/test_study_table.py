@@ -249,8 +249,23 @@ def test_metric_kinds_of_the_per_run_table():
     assert [metric_kind(m) for m in ("missed", "errors", "s3_false", "objects_final_correct")] == ["count"] * 4
     assert [metric_kind(m) for m in ("geo_all_final_correct", "o12_final_correct", "o1_final_wrong")] == \
         ["proportion"] * 3
-    assert [metric_kind(m) for m in ("J_mean", "steps", "observations", "s3_J", "o1_first_view_s")] == \
-        ["continuous"] * 5
+    assert [metric_kind(m) for m in ("J_mean", "steps", "observations", "s3_J", "o1_first_view_s", "track_looks",
+                                     "error_median_km")] == ["continuous"] * 7
+    assert [metric_kind(m) for m in ("custody_mean", "custody_min")] == ["fraction"] * 2
+    assert metric_kind("objects_tracked") == "count"
+
+
+def test_a_fraction_interval_is_the_t_interval_inside_0_1():
+    from scipy.stats import t as student_t
+
+    v = np.array([1.0, 1.0, 0.98, 0.9, 1.0])  # custody shares near 1: the t interval's top is above 1
+    mean, sd, lo, hi, n = interval(v, "fraction")
+    half = student_t.ppf(0.975, 4) * np.std(v, ddof=1) / np.sqrt(5)
+    assert (mean, n) == (pytest.approx(v.mean()), 5) and v.mean() + half > 1.0
+    assert lo == pytest.approx(v.mean() - half) and hi == 1.0
+    assert interval(np.array([0.0, 0.02, 0.0]), "fraction")[2] == 0.0
+    with pytest.raises(ValueError, match="fractions must lie in \\[0, 1\\]; got 1.5"):
+        interval(np.array([0.5, 1.5]), "fraction")
 
 
 def test_csv_writes_whole_numbers_as_integers():
