@@ -21,7 +21,7 @@ from sensors.likelihood import (
     likelihood_from_error_model,
     validate_likelihood,
 )
-from sensors.observe import sample_observations
+from sensors.observe import ObservationSampler, sample_observations
 
 __all__ = [
     "LOS_RTOL",
@@ -37,5 +37,6 @@ __all__ = [
     "binary_likelihood",
     "likelihood_from_error_model",
     "validate_likelihood",
+    "ObservationSampler",
     "sample_observations",
 ]

@@ -169,10 +169,18 @@ def line_of_sight(a, b, occulting_radius: float | None = R_EARTH) -> np.ndarray:
 # ----------------------------------------------------------------------------- field of regard
 
 
-def _limits(n_s: int, max_range, max_half_angle, occulting_radius) -> tuple:
-    """Validated per-sensor limits (S,) each: (max_range^2, cos(half angle), occulting R^2)."""
-    rmax = _per_sensor("max_range", max_range, n_s)
-    half = _per_sensor("max_half_angle", max_half_angle, n_s)
+def _limits(n_s: int, max_range, max_half_angle, occulting_radius,
+            names: tuple[str, str] = ("max_range", "max_half_angle")) -> tuple:
+    """Validated per-sensor limits (S,) each: (max_range^2, cos(half angle), occulting R^2).
+
+    A range must be >= 0 km (inf: no limit), a half angle >= 0 rad (>= pi: every
+    direction); NaN is neither. ``names``: the caller's names of the two limits."""
+    rmax = _per_sensor(names[0], max_range, n_s)
+    half = _per_sensor(names[1], max_half_angle, n_s)
+    for name, v, unit in ((names[0], rmax, "km (inf: no limit)"), (names[1], half, "rad (>= pi: every direction)")):
+        if not np.all(v >= 0.0):  # NaN fails too
+            bad = v[~(v >= 0.0)][0]
+            raise ValueError(f"{name} must be >= 0 {unit}; got {float(bad)!r}")
     return rmax * rmax, _cos_half_angle(half), _occ2(occulting_radius, n_s)
 
 
@@ -191,11 +199,13 @@ def _point_layout(p: np.ndarray) -> tuple:
     return px, py, px * px + py * py
 
 
-def _prepare(sensor_pos, points, max_range, max_half_angle, occulting_radius):
+def _prepare(sensor_pos, points, max_range, max_half_angle, occulting_radius,
+             names: tuple[str, str] = ("max_range", "max_half_angle")):
     """Validate and lay out the inputs of the field-of-regard kernels (SoA, float64)."""
     s = _points("sensor_pos", sensor_pos, leading=1)
     p = _points("points", points, leading=1)
-    return _sensor_layout(s) + _limits(s.shape[0], max_range, max_half_angle, occulting_radius) + _point_layout(p)
+    return (_sensor_layout(s) + _limits(s.shape[0], max_range, max_half_angle, occulting_radius, names)
+            + _point_layout(p))
 
 
 @numba.njit(cache=True)
@@ -391,9 +401,9 @@ def link_graph(sensor_pos, comm_range, comm_half_angle,
         raise ValueError(
             f"occulting_radius must be a scalar or None for link_graph, got {occulting_radius!r}"
         )
-    reach = in_field_of_regard(sensor_pos, sensor_pos, comm_range, comm_half_angle,
-                               occulting_radius)
-    return links_from_reach(reach)
+    args = _prepare(sensor_pos, sensor_pos, comm_range, comm_half_angle, occulting_radius,
+                    names=("comm_range", "comm_half_angle"))
+    return links_from_reach(_for_mask(args)[0])
 
 
 def links_from_reach(reach: np.ndarray) -> np.ndarray:

@@ -49,10 +49,11 @@ def check_distribution(name: str, p: np.ndarray) -> None:
     s = p.sum(axis=-1)
     bad = np.abs(s - 1.0) > ROW_SUM_TOL
     if np.any(bad):
+        if s.ndim == 0:  # one distribution
+            raise ValueError(f"{name} must sum to 1 within {ROW_SUM_TOL:g}; it sums to {float(s)!r}")
         first = np.unravel_index(int(np.argmax(bad)), s.shape)
-        raise ValueError(
-            f"{name} rows must sum to 1 within {ROW_SUM_TOL:g}; row {first} sums to {float(s[first])!r}"
-        )
+        row = first[0] if len(first) == 1 else first
+        raise ValueError(f"{name} rows must sum to 1 within {ROW_SUM_TOL:g}; row {row} sums to {float(s[first])!r}")
 
 
 def validate_likelihood(likelihood, name: str = "likelihood") -> np.ndarray:

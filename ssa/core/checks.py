@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["MAX_LOOKS", "check_int", "check_looks", "check_scalar", "check_cost"]
+__all__ = ["MAX_LOOKS", "check_int", "check_looks", "check_probability", "check_psd", "check_scalar", "check_cost"]
 
 MAX_LOOKS = 50
 """Largest look-ahead L the exact rule evaluates: its outcome tables grow as L^3 (K = 3),
@@ -26,6 +26,15 @@ def check_scalar(name, value, lo=0.0):
     return v
 
 
+def check_probability(name, value) -> np.ndarray:
+    """``value`` as a float64 array, or ValueError naming ``name`` unless every entry is in [0, 1]."""
+    a = np.asarray(value, dtype=np.float64)
+    bad = ~((a >= 0.0) & (a <= 1.0))  # NaN is bad too
+    if np.any(bad):
+        raise ValueError(f"{name} must be a probability in [0, 1]; got {float(a[bad].flat[0])!r}")
+    return a
+
+
 def check_cost(cost, k):
     """(k, k) float64 cost[i, j] of deciding i when the state is j; None gives 0-1 (UCA)."""
     if cost is None:
@@ -44,3 +53,18 @@ def check_looks(name, value, minimum=0):
     if v > MAX_LOOKS:
         raise ValueError(f"{name} must be <= {MAX_LOOKS} (the exact rule's tables grow as L^3); got {value!r}")
     return v
+
+
+def check_psd(name, a, rtol=1e-9):
+    """ValueError naming ``name`` unless every (..., n, n) matrix of ``a`` is finite, symmetric
+    and positive semi-definite, both to ``rtol`` of its largest magnitude (rounding is allowed)."""
+    a = np.asarray(a, dtype=np.float64)
+    if not np.all(np.isfinite(a)):
+        raise ValueError(f"{name} must be finite; got non-finite entries")
+    scale = np.max(np.abs(a), axis=(-2, -1), initial=0.0)
+    if np.any(np.abs(a - np.swapaxes(a, -1, -2)).max(axis=(-2, -1), initial=0.0) > rtol * scale):
+        raise ValueError(f"{name} must be symmetric; got {a.tolist() if a.size <= 16 else 'an asymmetric matrix'}")
+    low = np.linalg.eigvalsh(a)[..., 0]
+    bad = low < -rtol * scale
+    if np.any(bad):
+        raise ValueError(f"{name} must be positive semi-definite; got an eigenvalue {float(low[bad].flat[0])!r}")

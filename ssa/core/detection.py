@@ -19,7 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from ssa.core.checks import check_int, check_scalar
+from ssa.core.checks import check_int, check_probability, check_scalar
 from ssa.core.thresholds import one_look_ahead_detection_risks
 
 __all__ = [
@@ -37,9 +37,11 @@ OBSERVE = -1
 
 def bayes_update(p, y, beta) -> np.ndarray:
     """Posterior P(X = 1 | Y = y) (6.2) from the predicted ``p``; ``y`` in {0, 1}; broadcast."""
-    p = np.asarray(p, dtype=np.float64)
-    b = np.asarray(beta, dtype=np.float64)
+    p = check_probability("p", p)
+    b = check_probability("beta", beta)
     y = np.asarray(y)
+    if not np.all((y == 0) | (y == 1)):
+        raise ValueError(f"y must be 0 or 1; got {y.tolist() if y.size <= 8 else 'other values'}")
     like1 = np.where(y == 1, b, 1.0 - b)  # P(Y = y | X = 1)
     like0 = np.where(y == 1, 1.0 - b, b)  # P(Y = y | X = 0)
     num = like1 * p
@@ -56,12 +58,14 @@ def detection_risks(p, beta, c_obs, c_d=(1.0, 0.3)) -> np.ndarray:
     (6.6), (6.5) evaluated at p = beta, so a second call at p = beta gives them for every
     cell; c_obs is added to the four tau = 1 columns.
     """
-    p = np.asarray(p, dtype=np.float64)
-    b = np.asarray(beta, dtype=np.float64)
+    p = check_probability("p", p)
+    b = check_probability("beta", beta)
     c = np.asarray(c_obs, dtype=np.float64)
     if not np.all(np.isfinite(c)) or np.any(c < 0):
         raise ValueError("c_obs must be finite and >= 0")
     p, b, c = np.broadcast_arrays(p, b, c)
+    if np.ndim(c_d) != 1 or len(c_d) != 2:
+        raise ValueError(f"c_d must be a pair (c_d(0), c_d(1)) of decision costs; got {c_d!r}")
     c_d0, c_d1 = check_scalar("c_d[0]", c_d[0]), check_scalar("c_d[1]", c_d[1])
     at_p = one_look_ahead_detection_risks(p, 0.5, 0.0, c_d0, c_d1)
     at_b = one_look_ahead_detection_risks(b, 0.5, 0.0, c_d0, c_d1)
@@ -106,6 +110,7 @@ def run_sequential_detection(prior: float, beta: float, c_obs: float, runs: int,
     """
     runs = check_int("runs", runs, 1)
     max_steps = check_int("max_steps", max_steps, 0)
+    prior, beta = float(check_probability("prior", prior)), float(check_probability("beta", beta))
     if true_x not in (0, 1):
         raise ValueError(f"true_x must be 0 or 1; got {true_x!r}")
     p = np.full(runs, float(prior))

@@ -35,7 +35,7 @@ import numpy as np
 from scipy import integrate
 from scipy.special import erfc
 
-from ssa.core.checks import check_scalar
+from ssa.core.checks import check_psd, check_scalar
 from ssa.core.kalman import kf_covariance_step, kf_predict
 
 __all__ = [
@@ -92,11 +92,10 @@ def uniform_miss_probability(cov, epsilon: float, *, method: str = "exact", samp
     if eps <= 0:
         raise ValueError(f"epsilon must be > 0; got {epsilon!r}")
     c = _cov(cov)
+    check_psd("cov", c)
     n = c.shape[-1]
     if n == 1:
         var = c[..., 0, 0]
-        if np.any(var < 0):
-            raise ValueError("cov must be positive semi-definite")
         with np.errstate(divide="ignore"):
             return np.where(var > 0, erfc(eps / np.sqrt(2.0 * np.where(var > 0, var, 1.0))), 0.0)
     lam = np.clip(np.linalg.eigvalsh(c), 0.0, None)  # (..., n)

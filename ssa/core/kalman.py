@@ -17,14 +17,19 @@ from __future__ import annotations
 
 import numpy as np
 
+from ssa.core.checks import check_psd
+
 __all__ = ["as_batch", "kf_covariance_step", "kf_gain", "kf_predict", "kf_update", "symmetrise"]
 
 
-def as_batch(name: str, a, p: int, shape: tuple[int, int]) -> np.ndarray:
-    """(P, r, c) float64 view of a shared (r, c) or per-process (P, r, c) matrix."""
+def as_batch(name: str, a, p: int, shape: tuple[int, int], *, psd: bool = False) -> np.ndarray:
+    """(P, r, c) float64 view of a shared (r, c) or per-process (P, r, c) matrix; ``psd``: a
+    covariance, checked to be symmetric positive semi-definite (ValueError naming it)."""
     a = np.asarray(a, dtype=np.float64)
     if a.ndim == 0 and shape == (1, 1):
         a = a.reshape(1, 1)
+    if psd and a.shape in (shape, (p,) + shape):
+        check_psd(name, a)
     if a.shape == shape:
         return np.broadcast_to(a, (p,) + shape)
     if a.shape == (p,) + shape:
@@ -52,7 +57,7 @@ def kf_predict(x, cov, F, Q) -> tuple[np.ndarray, np.ndarray]:
     x, cov = _state(x, cov)
     p, n = x.shape
     F = as_batch("F", F, p, (n, n))
-    Q = as_batch("Q", Q, p, (n, n))
+    Q = as_batch("Q", Q, p, (n, n), psd=True)
     x_bar = np.einsum("pij,pj->pi", F, x)
     cov_bar = symmetrise(F @ cov @ np.swapaxes(F, -1, -2) + Q)
     return x_bar, cov_bar
@@ -67,7 +72,7 @@ def measurement_batch(name: str, cov, H, R):
     p, n = cov.shape[:2]
     Hm = np.asarray(H, dtype=np.float64)
     m = 1 if Hm.ndim == 0 else Hm.shape[-2]
-    return cov, as_batch("H", H, p, (m, n)), as_batch("R", R, p, (m, m)), p, n, m
+    return cov, as_batch("H", H, p, (m, n)), as_batch("R", R, p, (m, m), psd=True), p, n, m
 
 
 def kf_gain(cov_bar, H, R) -> tuple[np.ndarray, np.ndarray]:
@@ -88,7 +93,7 @@ def kf_covariance_step(cov_bar, H, R) -> np.ndarray:
     p, n = cov_bar.shape[:2]
     m = K.shape[2]
     H = as_batch("H", H, p, (m, n))
-    R = as_batch("R", R, p, (m, m))
+    R = as_batch("R", R, p, (m, m), psd=True)
     A = np.eye(n) - K @ H
     return symmetrise(A @ cov_bar @ np.swapaxes(A, -1, -2) + K @ R @ np.swapaxes(K, -1, -2))
 
@@ -108,7 +113,7 @@ def kf_update(x_bar, cov_bar, y, H, R) -> tuple[np.ndarray, np.ndarray]:
         raise ValueError(f"y must have shape (P, m) with P = {p}; got {y.shape}")
     m = y.shape[1]
     H = as_batch("H", H, p, (m, n))
-    R = as_batch("R", R, p, (m, m))
+    R = as_batch("R", R, p, (m, m), psd=True)
     K, _ = kf_gain(cov_bar, H, R)
     innov = y - np.einsum("pij,pj->pi", H, x_bar)
     x_hat = x_bar + np.einsum("pij,pj->pi", K, innov)

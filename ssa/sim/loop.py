@@ -40,7 +40,7 @@ import numpy as np
 from orbits.constants import OMEGA_EARTH
 from orbits.earth import inertial_to_fixed
 from sensors.geometry import FieldOfRegard, links_from_reach
-from sensors.observe import sample_observations
+from sensors.observe import ObservationSampler
 from ssa.core.belief import entropy, log_belief, probabilities, to_log_likelihood
 from ssa.core.fusion import fuse_step
 from ssa.core.seeds import observation_rngs
@@ -131,6 +131,7 @@ class Simulation:
         self.n_obs_total = np.zeros(S, dtype=np.int64)
         self.log_likelihood = to_log_likelihood(world.sensors.likelihood)  # zeros -> -inf, no warning
         self.rngs = observation_rngs(world.seed, S)
+        self.samplers = [ObservationSampler(lik_s) for lik_s in world.sensors.likelihood]
         self.last_object_cells = np.full(len(world.object_ids), -1, dtype=np.int64)
         self.times = no_first_times(len(world.object_ids), S)  # first view / first correct, ssa.core.outcomes
         # sensors sharing one likelihood matrix are evaluated by their policy in one call
@@ -254,11 +255,10 @@ class Simulation:
     def observe(self, fov_cells: list, want: list, truth: np.ndarray) -> tuple[list, list, np.ndarray]:
         """Stage 6: per sensor, the cells observed (M_s,) and the sampled values (M_s,) int8,
         each sensor with its own generator; and the counts (S,) int64."""
-        lik = self.world.sensors.likelihood
         obs_cells, obs_values = [], []
         for s in range(self.S):
             cells = fov_cells[s][want[s]] if len(fov_cells[s]) else fov_cells[s]
-            values = sample_observations(lik[s], truth[cells], self.rngs[s]) if len(cells) \
+            values = self.samplers[s].draw(truth[cells], self.rngs[s]) if len(cells) \
                 else np.empty(0, dtype=np.int8)
             obs_cells.append(cells)
             obs_values.append(values)

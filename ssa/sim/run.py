@@ -4,7 +4,9 @@ CLI, the facade (``ssa.simulate``) and the study engine all take."""
 from __future__ import annotations
 
 import os
+import reprlib
 
+from ssa.errors import InputError
 from ssa.sim.build import build_world
 from ssa.sim.loop import SimulationResult, simulate
 from ssa.sim.summary import summary_dict
@@ -43,6 +45,11 @@ def run_scenario(scenario, *, record=None, progress: bool = False, should_stop=N
     in duration: no per-step maps are kept.
     """
     from ssa.io.writer import Recorder  # here: an unrecorded run never loads the writer
+    from ssa.scenario.model import Scenario
+
+    if not isinstance(scenario, (Scenario, World, str, os.PathLike)):
+        raise InputError(f"scenario: {reprlib.repr(scenario)} ({type(scenario).__name__}); expected a Scenario, a scenario file path, a "
+                         "built-in name or a World")
 
     if record is not None and not isinstance(record, Recorder):
         from ssa.io.files import check_output_file

@@ -154,6 +154,9 @@ def run_tasks(fn: Callable, items: Iterable, engine: Engine | None = None, *,
     items picklable (process and dask engines). Returns the outcomes in item order and an
     :class:`EngineReport`. ``progress``: a tqdm bar on stderr as tasks complete.
     """
+    if engine is not None and not isinstance(engine, Engine):
+        raise InputError(f"engine: {engine!r}; expected an Engine: Engine.serial(), Engine.process(workers), "
+                         "Engine.dask_local(workers) or Engine.dask(address)")
     items = list(items)
     engine = engine or Engine.process()
     t0 = time.perf_counter()

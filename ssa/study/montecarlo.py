@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import math
 import os
+import reprlib
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -106,10 +107,13 @@ class StudyPlan:
 
 
 def _load(scenario):
-    from ssa.scenario import load_scenario
+    from ssa.scenario import Scenario, load_scenario
 
     if isinstance(scenario, (str, os.PathLike)):
         return load_scenario(scenario)
+    if not isinstance(scenario, Scenario):
+        raise InputError(f"scenario: {reprlib.repr(scenario)} ({type(scenario).__name__}); expected a Scenario, a scenario file path or "
+                         "a built-in name")
     return scenario
 
 

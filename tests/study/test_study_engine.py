@@ -256,3 +256,24 @@ def test_population_redrawn_per_run_seed():
 
     a, b = (objects_at_epoch(run_scenario(t.scenario_text, t.seed)) for t in plan.tasks)
     assert a.ids.tolist() == b.ids.tolist() and not np.array_equal(a.anomaly_rad, b.anomaly_rad)
+
+
+@pytest.mark.parametrize("call, words", [
+    (lambda: run_study("geo-belt", runs=1, engine="serial"), "engine: 'serial'; expected an Engine: Engine.serial()"),
+    (lambda: run_study(3.5, runs=1), "scenario: 3.5 (float); expected a Scenario, a scenario file path"),
+])
+def test_a_wrong_type_of_argument_is_named(call, words):
+    from ssa.errors import InputError
+
+    with pytest.raises(InputError) as info:
+        call()
+    assert str(info.value).startswith(words), str(info.value)
+
+
+def test_simulate_names_a_scenario_of_the_wrong_type():
+    import ssa
+    from ssa.errors import InputError
+
+    with pytest.raises(InputError, match=r"^scenario: 42 \(int\); expected a Scenario, a scenario file path, a "
+                                         r"built-in name or a World"):
+        ssa.simulate(42)
