@@ -21,6 +21,8 @@ def strip(x, unit: str, name: str) -> np.ndarray:
             x = x.to_value(unit)
         except Exception as exc:  # astropy UnitConversionError, TypeError for Time, ...
             raise ValueError(f"{name} = {x!r} cannot be expressed in {unit or 'dimensionless'} units: {exc}") from None
+    if isinstance(x, (str, bytes)) or np.asarray(x).dtype.kind in "USb":  # "0" and True are not numbers
+        raise ValueError(f"{name} = {x!r} is not a number or an array of numbers")
     try:
         return np.asarray(x, dtype=float)
     except (TypeError, ValueError):

@@ -437,7 +437,8 @@ class RecordingIndex:
             pos = None
         if pos is None:
             span = f"steps {self.steps[0]}..{self.steps[-1]}" if self.n_steps else "no steps"
-            raise InputError(f"step {step!r} is not in the recording; it has {span}")
+            what = "is not in the recording" if _is_integer(step) else "is not an integer step number"
+            raise InputError(f"step {step!r} {what}; it has {span}")
         return pos
 
     def _check_cell(self, cell) -> int:
@@ -446,7 +447,8 @@ class RecordingIndex:
         except (ValueError, TypeError, OverflowError):
             ok = False
         if not ok:
-            raise InputError(f"cell {cell!r} is out of range: the recording has {self.n_cells} cells "
+            what = "is out of range" if _is_integer(cell) else "is not an integer cell index"
+            raise InputError(f"cell {cell!r} {what}: the recording has {self.n_cells} cells "
                              f"(0..{self.n_cells - 1})")
         return int(cell)
 

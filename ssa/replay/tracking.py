@@ -102,7 +102,12 @@ class TrackingData:
     measurements: MeasurementRows
 
     def at(self, pos: int) -> np.ndarray:
-        """Row indices of the tracks at step position ``pos``."""
+        """Row indices of the tracks at step position ``pos`` (0..T-1: an index of ``steps``,
+        not a step number; InputError otherwise)."""
+        if isinstance(pos, (bool, np.bool_)) or not isinstance(pos, (int, np.integer)) \
+                or not 0 <= pos < len(self.steps):
+            raise InputError(f"pos: {pos!r}; expected a step position 0..{len(self.steps) - 1} (an index of "
+                             "steps, whose numbers are those of the /ssa/tracks messages)")
         lo, hi = np.searchsorted(self.tracks.pos, [pos, pos + 1])
         return np.arange(lo, hi)
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+import sys
 import tomllib
 import warnings
 from importlib import resources
@@ -50,9 +51,22 @@ def parse_scenario(text: str, source: str = "<string>") -> Scenario:
                             f"reader{_deep_line(text)} (a scenario needs at most 5 levels)") from None
     scenario = validate_data(data, source)
     scenario._source_text = text
+    level = _caller_level()
     for message in scenario.warnings:
-        warnings.warn(ScenarioWarning(f"scenario {source}: {message}"), stacklevel=2)
+        warnings.warn(ScenarioWarning(f"scenario {source}: {message}"), stacklevel=level)
     return scenario
+
+
+def _caller_level() -> int:
+    """The ``stacklevel`` of the first frame outside ssa.scenario that led here, so that a
+    warning names the user's line (``load_scenario(...)``), not this package's."""
+    frame, level = sys._getframe(1), 1
+    while frame is not None and frame.f_code.co_filename.startswith(_PACKAGE_DIR):
+        frame, level = frame.f_back, level + 1
+    return level
+
+
+_PACKAGE_DIR = os.path.dirname(os.path.abspath(__file__)) + os.sep
 
 
 def _deep_line(text: str) -> str:

@@ -60,6 +60,8 @@ METRIC_NAMES = (
     "false",
     "misclassified",
 )
+#: the metrics that are real numbers; the others are counts (int64), as the replay reads them
+FLOAT_METRICS = ("J", "c_obs")
 
 
 class Kinematics(NamedTuple):
@@ -82,7 +84,7 @@ class SimulationResult:
 
     t_s: np.ndarray  # (T,) step times actually run [s]
     sensor_ids: np.ndarray  # (S,)
-    metrics: dict[str, np.ndarray]  # name -> (T, S), see METRIC_NAMES
+    metrics: dict[str, np.ndarray]  # name -> (T, S), see METRIC_NAMES: J, c_obs float64, counts int64
     shared_cells: np.ndarray  # (T,) cells holding more than one object
     outcomes: list[ObjectOutcome]
     interrupted: bool
@@ -401,7 +403,8 @@ def simulate(world: World, *, record=None, progress: bool = False,
     """
     sim = Simulation(world)
     T, S = world.n_steps, len(world.sensors)
-    store = {name: np.zeros((T, S)) for name in METRIC_NAMES}
+    store = {name: np.zeros((T, S), dtype=np.float64 if name in FLOAT_METRICS else np.int64)
+             for name in METRIC_NAMES}
     shared = np.zeros(T, dtype=np.int64)
     bar = None
     if progress:

@@ -4,7 +4,9 @@ Colours are the Okabe & Ito (2008) palette, safe for the common colour-vision
 deficiencies; maps use ``viridis``. Colour is never the only cue: series that can
 overlap (one per sensor, one per error kind) also differ in line style and marker, so a
 line hidden under another still shows its markers. Objects are drawn as in the seed's
-Figure 5.11: class F black, class G vermillion. Importing this module imports nothing
+Figure 5.11: class F black, class G vermillion (on the entropy map, whose viridis dark
+end would hide black, the true objects are open orange / sky blue diamonds and the
+decisions filled black / vermillion ones). Importing this module imports nothing
 else (the Foxglove exporter uses it without matplotlib).
 """
 

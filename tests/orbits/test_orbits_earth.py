@@ -257,3 +257,11 @@ def test_rotate_broadcasts_like_complex_multiplication():
         assert got.shape == z.shape + (2,)
         np.testing.assert_allclose(got[..., 0], z.real, rtol=0, atol=1e-9)
         np.testing.assert_allclose(got[..., 1], z.imag, rtol=0, atol=1e-9)
+
+
+@pytest.mark.parametrize("t", ["0", b"0", True, np.array(["1", "2"])])
+def test_a_text_or_a_bool_is_not_a_time(t):
+    from orbits.earth import earth_angle
+
+    with pytest.raises(ValueError, match=r"^t = .* is not a number or an array of numbers"):
+        earth_angle(t)

@@ -496,9 +496,11 @@ def test_partial_file_name_of_a_running_recording_is_readable(small, tmp_path):
 # -- bad arguments ----------------------------------------------------------------------
 
 
-@pytest.mark.parametrize("cell", [-1, 48, 2.5, "x", None])
-def test_cell_out_of_range_names_the_range(rec, cell):
-    with pytest.raises(InputError, match=r"cell .* out of range: the recording has 48 cells \(0\.\.47\)"):
+@pytest.mark.parametrize("cell, words", [(-1, "out of range"), (48, "out of range"),
+                                         (2.5, "not an integer cell index"), ("x", "not an integer cell index"),
+                                         ("5", "not an integer cell index"), (None, "not an integer cell index")])
+def test_cell_out_of_range_names_the_range(rec, cell, words):
+    with pytest.raises(InputError, match=rf"^cell .* {words}: the recording has 48 cells \(0\.\.47\)"):
         rec.cell_series(cell)
 
 
@@ -510,9 +512,10 @@ def test_unknown_sensor_names_the_sensors(rec, sensor):
         rec.cell_series(1, sensor_id=[1, sensor])
 
 
-@pytest.mark.parametrize("step", [-1, 121, 3.5, "s"])
-def test_step_out_of_range_names_the_range(rec, step):
-    with pytest.raises(InputError, match=r"step .* is not in the recording; it has steps 0\.\.120"):
+@pytest.mark.parametrize("step, words", [(-1, "is not in the recording"), (121, "is not in the recording"),
+                                         (3.5, "is not an integer step number"), ("s", "is not an integer step number")])
+def test_step_out_of_range_names_the_range(rec, step, words):
+    with pytest.raises(InputError, match=rf"^step .* {words}; it has steps 0\.\.120"):
         rec.belief(1, step)
     with pytest.raises(InputError, match="steps 0..120"):
         rec.step_view(step)
@@ -520,11 +523,11 @@ def test_step_out_of_range_names_the_range(rec, step):
 
 def test_a_bool_or_a_numeric_text_is_not_taken_for_an_integer(rec):
     """int() would read True as 1 and '3' as 3: the queries refuse them as they refuse 1.5."""
-    with pytest.raises(InputError, match=r"^step '3' is not in the recording"):
+    with pytest.raises(InputError, match=r"^step '3' is not an integer step number"):
         rec.belief(1, "3")
     with pytest.raises(InputError, match=r"^sensor id True is not in the recording"):
         rec.belief(True, 0)
-    with pytest.raises(InputError, match=r"^cell '5' is out of range"):
+    with pytest.raises(InputError, match=r"^cell '5' is not an integer cell index"):
         rec.cell_series("5")
     np.testing.assert_array_equal(rec.belief(1, 2.0), rec.belief(1, 2))  # an integral float is that integer
 
@@ -540,3 +543,16 @@ def test_copy_of_a_recording_reads_the_same(small, tmp_path):
     shutil.copy(small.path, tmp_path / "copy.mcap")
     with open_recording(tmp_path / "copy.mcap") as r:
         np.testing.assert_array_equal(r.beliefs(100), small.maps[100])
+
+
+def test_metrics_have_the_same_dtypes_from_the_run_and_from_the_recording(small, rec):
+    """A study written against ssa.simulate's metrics works on a recording's, and back."""
+    import ssa
+
+    from ssa.sim.loop import FLOAT_METRICS
+
+    run = ssa.simulate(small.world)
+    read = rec.metrics().arrays
+    for name, values in run.metrics.items():
+        assert values.dtype == read[name].dtype == (np.float64 if name in FLOAT_METRICS else np.int64), name
+        np.testing.assert_array_equal(values, read[name])

@@ -299,3 +299,11 @@ def test_array_gives_track_states_and_covariances_in_rows(tracking_path):
     bad = MESSAGES["SensorTracks"](state=np.zeros(6).tobytes())
     with pytest.raises(ValueError, match=r"SensorTracks.state: 6 values; expected a multiple of 4"):
         array(bad, "state")
+
+
+@pytest.mark.parametrize("pos", [-1, 10**6, 1.0, True, "3"])
+def test_tracking_data_at_names_a_position_outside_the_steps(rec, pos):
+    data = trk.tracking_data(rec)
+    with pytest.raises(InputError, match=rf"^pos: .*; expected a step position 0\.\.{len(data.steps) - 1}"):
+        data.at(pos)
+    assert len(data.at(len(data.steps) - 1)) == np.sum(data.tracks.pos == len(data.steps) - 1)

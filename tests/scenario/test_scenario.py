@@ -197,6 +197,17 @@ def test_weak_likelihood_is_a_warning_not_an_error():
         assert load_scenario(VALID_BASE).warnings == []
 
 
+def test_a_scenario_warning_points_at_the_callers_line(tmp_path):
+    """Not at a line inside ssa.scenario: load_scenario and parse_scenario warn from the user's call."""
+    path = tmp_path / "weak.toml"
+    path.write_text(BASE_TEXT.replace("[0.2, 0.7, 0.1]", "[0.45, 0.45, 0.1]"))
+    for call in (lambda: load_scenario(str(path)), lambda: parse_scenario(path.read_text())):
+        with warnings.catch_warnings(record=True) as seen:
+            warnings.simplefilter("always")
+            call()
+        assert seen and all(w.filename == __file__ for w in seen), [(w.filename, w.lineno) for w in seen]
+
+
 @pytest.mark.parametrize("name, words", [("", "a visible character"), ("   ", "a visible character"),
                                          ("a\tb", "control characters"), ("two\nlines", "control characters")])
 def test_a_sensor_name_must_be_visible_text_on_one_line(name, words):
