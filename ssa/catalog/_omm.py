@@ -146,6 +146,9 @@ def split_json(text: str, source: str) -> list[Message]:
         return out
     except json.JSONDecodeError as exc:
         raise CatalogError(f"{source}:{exc.lineno}: not valid JSON (column {exc.colno}): {exc.msg}") from None
+    except RecursionError:
+        raise CatalogError(f"{source}: JSON arrays or objects nested too deeply to read; an OMM is an object "
+                           "of fields (one level), in an array") from None
 
 
 def _skip_ws(text: str, i: int) -> int:

@@ -16,6 +16,7 @@ kept (a warning names the lines).
 from __future__ import annotations
 
 import os
+import stat
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -142,15 +143,21 @@ def _read_text(path: Path, source: str, max_bytes: int) -> str:
         raise CatalogError(f"{source}: cannot read the catalog file ({exc.strerror or exc})") from None
     if path.is_dir():
         raise CatalogError(f"{source}: is a directory, expected a catalog file")
+    if not stat.S_ISREG(st.st_mode):  # a pipe or a device would block or never end
+        raise CatalogError(f"{source}: not a regular file (a pipe or a device); expected a catalog file")
     if st.st_size > max_bytes:
         raise CatalogError(
             f"{source}: the file is {st.st_size / 2**20:.1f} MiB, larger than the {max_bytes / 2**20:.0f} MiB "
             "a catalog may be (the full public catalog is about 7 MiB as 3LE); refusing to read it. "
             "Filter it first, or raise max_bytes.")
     try:
-        data = path.read_bytes()
+        with open(path, "rb") as fh:  # bounded: a file may grow, or say size 0 and hold more (/proc)
+            data = fh.read(max_bytes + 1)
     except OSError as exc:
         raise CatalogError(f"{source}: cannot read the catalog file ({exc.strerror or exc})") from None
+    if len(data) > max_bytes:
+        raise CatalogError(f"{source}: more than the {max_bytes:,} bytes a catalog may be; refusing to read it. "
+                           "Filter it first, or raise max_bytes.")
     if b"\x00" in data[:65536]:
         raise CatalogError(f"{source}: a binary file (NUL bytes), expected a text catalog (TLE or OMM)")
     try:

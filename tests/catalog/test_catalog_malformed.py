@@ -158,6 +158,7 @@ def test_omm_other_theory_refused(tmp_path):
     ("noseg.xml", "<ndm/>\n", "no OMM <segment>"),
     ("broken.json", '[\n {"OBJECT_NAME": "X",\n  "EPOCH": }\n]\n', "broken.json:3: not valid JSON"),
     ("scalar.json", "42\n", "array of objects"),
+    ("deep.json", "[" * 100_000 + "]" * 100_000, "nested too deeply"),
     ("empty.json", "[]\n", "no valid element set"),
     ("header.csv", "OBJECT_NAME,NORAD_CAT_ID\n", "no valid element set"),
 ])
@@ -190,6 +191,27 @@ def test_a_100_mb_file_is_refused_before_reading(tmp_path):
         fh.truncate(100 * 1024 * 1024)
     with pytest.raises(CatalogError, match=r"100.0 MiB, larger than the 64 MiB"):
         read_catalog(p)
+
+
+def test_a_pipe_or_a_device_is_refused_not_read_forever(tmp_path):
+    import os
+
+    fifo = tmp_path / "feed.tle"
+    os.mkfifo(fifo)  # reading it would block until a writer came
+    for path in (fifo, Path("/dev/zero")):  # /dev/zero would never end
+        with pytest.raises(CatalogError, match="not a regular file \\(a pipe or a device\\)"):
+            read_catalog(path)
+
+
+def test_a_file_that_holds_more_than_its_size_says_is_read_only_to_the_bound(tmp_path, monkeypatch):
+    """A /proc file's stat says 0 bytes whatever it holds: the read itself stops at max_bytes."""
+    p = tmp_path / "grows.tle"
+    p.write_bytes(b"x" * 4096)
+    real_stat, mode = Path.stat, os.stat(p).st_mode
+    monkeypatch.setattr(Path, "stat", lambda self, *a, **k: os.stat_result((mode, 0, 0, 1, 0, 0, 0, 0, 0, 0))
+                        if self == p else real_stat(self, *a, **k))
+    with pytest.raises(CatalogError, match="more than the 1,024 bytes a catalog may be"):
+        read_catalog(p, max_bytes=1024)
 
 
 def test_only_catalog_errors_escape(tmp_path):
