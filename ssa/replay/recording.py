@@ -41,6 +41,9 @@ def open_recording(path: str | os.PathLike) -> Recording:
         raise RecordingError(f"{p}: no such file")
     if p.is_dir():
         raise RecordingError(f"{p}: is a directory; expected an ssa-sim recording (.mcap file)")
+    if not p.is_file():  # a pipe or a device: opening would block, reading might never end
+        raise RecordingError(f"{p}: not a regular file (a pipe or a device); expected an ssa-sim recording "
+                             "(.mcap file)")
     try:
         mf = McapFile(p)
     except McapFormatError as exc:

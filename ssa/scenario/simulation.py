@@ -25,17 +25,39 @@ def parse_epoch(value: str):
     return Time(dt, scale="utc")
 
 
+_EXPECTED = "expected an ISO 8601 UTC date-time such as \"2011-03-20T00:00:00\""
+
+
 def epoch_datetime(value: str) -> _dt.datetime | None:
-    """ISO 8601 UTC text -> naive UTC datetime; None for a leap second (23:59:60). ValueError if unreadable."""
+    """ISO 8601 UTC text -> naive UTC datetime; None for a leap second (23:59:60 at the end of
+    a day that had one). ValueError if unreadable."""
+    if not (value.isascii() and value.isprintable()):
+        raise ValueError(f"{_EXPECTED} (the text holds a control or non-ASCII character)")
     try:
         dt = _dt.datetime.fromisoformat(value)
     except ValueError:
-        if re.fullmatch(r"\d{4}-\d\d-\d\d[T ]23:59:60(\.\d+)?Z?", value.strip()):
+        if re.fullmatch(r"\d{4}-\d\d-\d\dT23:59:60(\.\d+)?Z?", value):
+            _check_leap_second(value)
             return None
-        raise ValueError("expected an ISO 8601 UTC date-time such as \"2011-03-20T00:00:00\"") from None
+        raise ValueError(_EXPECTED) from None
     if dt.tzinfo is not None:
         dt = dt.astimezone(_dt.timezone.utc).replace(tzinfo=None)
     return dt
+
+
+def _check_leap_second(value: str) -> None:
+    """ValueError unless the day of ``value`` (``YYYY-MM-DDT23:59:60...``) ended with a leap
+    second: UTC - TAI changed at the start of the next day (ERFA's table, no download)."""
+    import erfa
+
+    try:
+        day = _dt.date.fromisoformat(value[:10])
+    except ValueError:  # a date that does not exist
+        raise ValueError(_EXPECTED) from None
+    nxt = day + _dt.timedelta(days=1)
+    changes = {(int(y), int(m)) for y, m, _ in erfa.leap_seconds.get()}
+    if nxt.day != 1 or (nxt.year, nxt.month) not in changes:
+        raise ValueError(f"{_EXPECTED}: {day.isoformat()} ended without a leap second, so it has no 23:59:60")
 
 
 def check_epoch(value: str) -> _dt.datetime | None:

@@ -556,3 +556,19 @@ def test_metrics_have_the_same_dtypes_from_the_run_and_from_the_recording(small,
     for name, values in run.metrics.items():
         assert values.dtype == read[name].dtype == (np.float64 if name in FLOAT_METRICS else np.int64), name
         np.testing.assert_array_equal(values, read[name])
+
+
+def test_a_pipe_or_a_device_is_refused_not_waited_on(tmp_path):
+    import os
+
+    from tests.mutants import run_cli
+
+    fifo = tmp_path / "feed.mcap"
+    os.mkfifo(fifo)  # opening it would block until a writer came
+    for path in (fifo, Path("/dev/zero")):
+        with pytest.raises(RecordingError, match=r"not a regular file \(a pipe or a device\)"):
+            open_recording(path)
+    for argv in (["replay", str(fifo)], ["plot", str(fifo), "--figure", "map", "-o", str(tmp_path / "m.png")],
+                 ["report", str(fifo), "-o", str(tmp_path / "rep")]):
+        code, _out, err = run_cli(argv)
+        assert code == 2 and "not a regular file" in err and "Traceback" not in err, (argv, err)

@@ -39,6 +39,10 @@ def test_values_at_the_limits_are_accepted(overrides):
 
 @pytest.mark.parametrize("overrides,path", [
     ({"simulation.epoch": "1970-01-01T00:00:00+01:00"}, "simulation.epoch"),  # 1969 in UTC
+    ({"simulation.epoch": "2011-03-20T23:59:60"}, "simulation.epoch"),  # that day had no leap second
+    ({"simulation.epoch": "2016-12-31 23:59:60"}, "simulation.epoch"),  # a leap second, but not the T form
+    ({"simulation.epoch": " 2016-12-31T23:59:60"}, "simulation.epoch"),
+    ({"simulation.epoch": "2011-03-20T00:00:00\u0000"}, "simulation.epoch"),  # a NUL fromisoformat would take
     ({"simulation.epoch": "2262-04-11T23:00:00"}, "simulation.duration_s"),
     ({"objects[1].id": MAX_ID + 1}, "objects[1].id"),
     ({"sensors[1].id": MAX_ID + 1}, "sensors[1].id"),
