@@ -148,6 +148,12 @@ def plan_study(scenario, runs: int, sweeps: Sequence[Sweep | str] = (), *, maste
     if isinstance(series_points, bool) or not isinstance(series_points, (int, np.integer)) or series_points < 0:
         raise InputError(f"series_points must be an integer >= 0; got {series_points!r}")
     parsed = [s if isinstance(s, Sweep) else parse_sweep(s, scenario) for s in sweeps]
+    from ssa.scenario.overrides import parse_path
+
+    for sw in parsed:
+        if parse_path(sw.path) == ["simulation", "seed"]:
+            raise InputError(f"sweep {sw.path}: each run's seed comes from the master seed (master_seed, --seed), "
+                             "so a swept simulation.seed would change nothing; give more runs instead")
     n_points = int(np.prod([len(s.values) for s in parsed], dtype=np.float64)) if parsed else 1
     if runs * n_points > MAX_RUNS:
         raise InputError(f"runs: {runs} x {n_points} sweep point(s) = {runs * n_points:.3g} runs; at most "

@@ -113,6 +113,11 @@ def test_tracking_columns_equal_what_replay_reads_from_each_recording(tmp_path, 
     (["--set", "simulation.duration_s=100"], "--duration: 600 and --set simulation.duration_s=100"),
     (["--set", "decision.gamma=0.1", "--sweep", "decision.gamma=0.02,0.2"], "also swept by --sweep decision.gamma"),
     (["--set", "decision.gamma=-1"], "decision.gamma"),
+    (["--sweep", "simulation.duration_s=300,900"], "--duration: 600 and --sweep simulation.duration_s set the same"),
+    (["--sweep", "simulation.duration_sidereal_days=0.01"], "--duration: 600 and --sweep "
+                                                            "simulation.duration_sidereal_days set the same"),
+    (["--step", "60", "--sweep", "simulation.step_s=30,120"], "--step: 60 and --sweep simulation.step_s set the same"),
+    (["--sweep", "simulation.seed=1,2"], "--sweep simulation.seed: each run's seed comes from the master seed"),
 ])
 def test_bad_set_exits_2(tmp_path, capsys, extra, words):
     assert main([*FAST, *extra, "-o", str(tmp_path / "r.csv")]) == 2
