@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 from pathlib import Path
 
 from cli._common import add_overwrite, open_recording_warned
@@ -37,9 +38,11 @@ def run(args) -> int:
     parent = out.parent if str(out.parent) else Path(".")
     if not parent.is_dir():
         raise InputError(f"--output: {str(out)!r}: directory {str(parent)!r} does not exist")
-    if out.is_dir():
-        check_output_file(out / "index.html", "--output", writable=False, overwrite=args.overwrite,
+    if out.is_dir():  # tried, so that an unwritable place fails before the figures are drawn
+        check_output_file(out / "index.html", "--output", writable=True, overwrite=args.overwrite,
                           inputs=(args.recording,))
+    elif not os.access(parent, os.W_OK):
+        raise InputError(f"--output: {str(out)!r}: directory {str(parent)!r} is not writable")
     if args.dpi < 10 or args.dpi > 600:
         raise InputError(f"--dpi: {args.dpi}; expected 10..600")
     rec = open_recording_warned(args.recording)

@@ -163,6 +163,11 @@ def _object_table(rec, cells0) -> str:
                    "first decided correctly", "by"], rows, numeric={2, 3, 4, 5})
 
 
+#: cell figures in a report at most (one per distinct start cell of the objects, in object order):
+#: each takes about a second to draw, and a page of 50 is not read
+MAX_CELL_FIGURES = 12
+
+
 def render_html(rec, *, title: str | None = None, dpi: int = 90) -> str:
     """The report of Recording ``rec`` as one HTML string (figures embedded)."""
     import matplotlib
@@ -194,6 +199,7 @@ def render_html(rec, *, title: str | None = None, dpi: int = 90) -> str:
             + _img(plots.errors_figure(rec), "wrong decisions per sensor", "The same, per sensor.", dpi))
         cell_parts = []
         seen = set()
+        left = []  # objects past MAX_CELL_FIGURES whose start cell is drawn nowhere
         for k, o in enumerate(rec.objects):
             c = int(cells0[k]) if k < len(cells0) else -1
             if c < 0:
@@ -201,12 +207,20 @@ def render_html(rec, *, title: str | None = None, dpi: int = 90) -> str:
                 continue
             if c in seen:
                 continue
+            if len(seen) == MAX_CELL_FIGURES:
+                left.append(o.id)
+                continue
             seen.add(c)
             states = plots.default_cell_states(rec, c)
             cell_parts.append(_img(
                 plots.cell_figure(rec, c), f"cell {c}",
                 f"Cell {c}, where O{o.id} (class {_label(int(o.label), 3)}) starts: P(X = {states[0]}) and the "
                 f"entropy H for the sensors whose belief in the cell moved (seed Figures 5.12-5.15).", dpi))
+        if left:
+            shown = ", ".join(f"O{i}" for i in left[:20]) + (f" and {len(left) - 20} more" if len(left) > 20 else "")
+            cell_parts.append(f"<p>The start cells of the first {MAX_CELL_FIGURES} objects are drawn; not "
+                              f"drawn: {shown} (<code>ssa-sim plot REC --figure cell --cell C</code> draws any "
+                              "cell).</p>")
         parts["cells"] = "".join(cell_parts) or "<p>No objects.</p>"
         parts["maps"] = "".join(
             _img(plots.map_figure(rec, int(s), last), f"uncertainty map of V{s}",

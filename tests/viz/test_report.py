@@ -173,3 +173,30 @@ def test_a_tracked_run_without_a_confirmed_track_gets_a_note_not_an_error(tmp_pa
     assert parsed.sections == [*report.SECTIONS, report.TRACKING_SECTION]
     assert sum(1 for section, _ in parsed.imgs if section == report.TRACKING_SECTION) == 2
     assert "No confirmed track with an object yet: no track errors or NEES to draw." in text
+
+
+def test_cell_figures_are_capped_and_the_rest_named(html_text, monkeypatch):
+    """A population of objects would give a figure per start cell (a second each): the report draws
+    the first MAX_CELL_FIGURES and names the objects whose cells it leaves out."""
+    _, rec = html_text
+    starts = np.asarray(rec.truth_tracks().cells)[:, 0]
+    distinct = list(dict.fromkeys(int(c) for c in starts if c >= 0))
+    assert len(distinct) >= 3
+    monkeypatch.setattr(report, "MAX_CELL_FIGURES", 2)
+    p = _parse(report.render_html(rec, dpi=30))
+    cells = [a for section, a in p.imgs if section == "cells"]
+    assert [a["alt"] for a in cells] == [f"cell {c}" for c in distinct[:2]]
+    text = report.render_html(rec, dpi=30)
+    left = [o.id for o, c in zip(rec.objects, starts) if c >= 0 and int(c) not in distinct[:2]]
+    assert f"first 2 objects are drawn; not drawn: {', '.join(f'O{i}' for i in left)}" in text
+
+
+def test_an_unwritable_output_is_refused_before_any_figure(html_text, monkeypatch, capsys):
+    _, rec = html_text
+
+    def drawn(*a, **k):
+        raise AssertionError("the report was drawn before its output was checked")
+
+    monkeypatch.setattr(report, "render_html", drawn)
+    assert main(["report", str(rec.path), "-o", "/proc/self", "--overwrite"]) == 2
+    assert "--output: '/proc/self" in capsys.readouterr().err
