@@ -117,6 +117,10 @@ def likelihood_from_error_model(beta_diag, nu=None) -> np.ndarray:
         if not np.all(np.isfinite(weights)) or np.any(weights < 0.0):
             raise ValueError(f"nu weights must be finite and >= 0, got {w.tolist()}")
     np.fill_diagonal(weights, 0.0)
+    rowmax = weights.max(axis=1)
+    with np.errstate(over="ignore"):
+        extreme = (rowmax > 0.0) & (~np.isfinite(weights.sum(axis=1)) | (rowmax < 1e-300))
+    weights[extreme] /= rowmax[extreme, None]  # only where the sum would overflow or lose digits: 1e308, 5e-324
     totals = weights.sum(axis=1)
     for i in range(k):
         if totals[i] <= 0.0 and diag[i] < 1.0:

@@ -56,10 +56,12 @@ class Domain(ScenarioModel):
                 raise problem("n_rings", "missing: give n_rings (uniform rings) or ring_edges_km")
             if not self.r_max > self.r_min:
                 raise problem("r_max_km", f"expected r_max_km > r_min_km = {self.r_min:.12g}", self.r_max)
-        if self.ring_count * self.n_sectors > MAX_CELLS:
-            raise problem("n_sectors", f"{self.ring_count} rings x {self.n_sectors} sectors = "
-                          f"{self.ring_count * self.n_sectors} cells, more than the limit {MAX_CELLS}",
-                          self.n_sectors)
+        if self.ring_count * self.n_sectors > MAX_CELLS:  # named at the larger factor, the likelier typo
+            rings = "ring_edges_km" if self.ring_edges_km is not None else "n_rings"
+            key, value = (("n_sectors", self.n_sectors) if self.n_sectors >= self.ring_count
+                          else (rings, self.n_rings if self.ring_edges_km is None else f"{self.ring_count} rings"))
+            raise problem(key, f"{self.ring_count} rings x {self.n_sectors} sectors = "
+                          f"{self.ring_count * self.n_sectors} cells, more than the limit {MAX_CELLS}", value)
         return self
 
     @property

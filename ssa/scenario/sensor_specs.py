@@ -85,8 +85,10 @@ def _display_text(v: str) -> str:
     if not v.strip():
         raise ValueError("expected a name with a visible character (or leave name out: the sensor is then "
                          "shown as <kind>-<id>)")
-    if any(not c.isprintable() for c in v):
-        raise ValueError("expected a name on one line without control characters (tabs, line breaks)")
+    bad = next((c for c in v if not c.isprintable()), None)
+    if bad is not None:
+        raise ValueError(f"expected a name on one line without control or invisible characters (tabs, line "
+                         f"breaks, zero-width spaces); it holds U+{ord(bad):04X}")
     return v
 
 

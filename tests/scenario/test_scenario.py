@@ -209,7 +209,8 @@ def test_a_scenario_warning_points_at_the_callers_line(tmp_path):
 
 
 @pytest.mark.parametrize("name, words", [("", "a visible character"), ("   ", "a visible character"),
-                                         ("a\tb", "control characters"), ("two\nlines", "control characters")])
+                                         ("a\tb", "control or invisible characters"), ("two\nlines", "U+000A"),
+                                         ("V\u200b1", "zero-width spaces); it holds U+200B")])
 def test_a_sensor_name_must_be_visible_text_on_one_line(name, words):
     from ssa.scenario import scenario_with
 

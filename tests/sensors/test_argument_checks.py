@@ -40,3 +40,12 @@ def test_the_sampler_draws_what_sample_observations_draws():
         n = np.sum(truth == x)
         assert np.all(np.abs(share - lik[x]) < 5 * np.sqrt(lik[x] * (1 - lik[x]) / n))
     assert np.all(in_field_of_regard(S, PT, np.inf, np.pi))  # inf and pi: no limits
+
+
+@pytest.mark.parametrize("nu", [[1e308, 1e308, 1e308], [5e-324, 5e-324, 5e-324], [1.0, 1.0, 1.0]])
+def test_equal_error_weights_of_any_magnitude_split_the_errors_equally(nu):
+    """nu is normalised per row: 1e308 (whose sum overflows) and 5e-324 (subnormal) are equal weights too."""
+    from sensors.likelihood import likelihood_from_error_model
+
+    lik = likelihood_from_error_model([0.8, 0.7, 0.6], nu)
+    np.testing.assert_allclose(lik, [[0.8, 0.1, 0.1], [0.15, 0.7, 0.15], [0.2, 0.2, 0.6]], rtol=1e-15)
