@@ -86,10 +86,20 @@ def split_xml(text: str, source: str) -> list[Message]:
         for el in seg.iter():
             if len(el) == 0 and el is not seg:  # leaf keyword elements
                 tag = _local(el.tag)
+                if tag == "USER_DEFINED":  # one element per parameter, as KVN's USER_DEFINED_<parameter>
+                    tag = f"USER_DEFINED_{el.get('parameter', '')}"
                 if tag != "COMMENT":
-                    fields[tag] = (el.text or "").strip()
+                    _put(fields, tag, (el.text or "").strip())
         out.append(Message(fields, starts[k] if k < len(starts) else None, k))
     return out
+
+
+def _put(fields: dict[str, str], key: str, value: str) -> None:
+    """fields[key] = value; a key given twice in one message is marked (the record is then
+    rejected: which of the two values is meant cannot be known)."""
+    if key in fields and key != "CCSDS_OMM_VERS":
+        fields.setdefault("__twice__", key)
+    fields[key] = value
 
 
 def _local(tag: str) -> str:
@@ -116,7 +126,7 @@ def split_kvn(text: str, source: str) -> tuple[list[Message], list[Problem]]:
             fields, start = {}, no
         elif fields is None:
             fields, start = {}, no  # a message without its version line: still read it
-        fields[key] = value
+        _put(fields, key, value)
     if fields is not None:
         out.append(Message(fields, start, len(out)))
     return out, problems
@@ -174,6 +184,11 @@ def split_csv(text: str, source: str) -> list[Message]:
     try:
         if not reader.fieldnames:
             raise CatalogError(f"{source}: no CSV header line")
+        names = [n.strip() for n in reader.fieldnames]
+        twice = next((n for k, n in enumerate(names) if n in names[:k]), None)
+        if twice is not None:
+            raise CatalogError(f"{source}:1: column {twice!r} appears twice in the CSV header; expected each "
+                               "OMM field once")
         for row in reader:
             fields = {k.strip(): (v or "").strip() for k, v in row.items() if k is not None}
             if None in row:
@@ -201,6 +216,8 @@ def to_satrec(msg: Message, source: str) -> tuple[Satrec | None, int | None, str
 
     if f.get("__extra__"):
         bad("", "a CSV row with more values than the header has columns")
+    if f.get("__twice__"):
+        bad(f["__twice__"], "given twice in one message; expected each field once (which value is meant?)")
     for key, allowed in EXPECTED_METADATA.items():
         if key in f and f[key].strip().upper() not in allowed:
             extra = " (SGP4-XP elements need the SGP4-XP propagator, which sgp4 does not provide)" \

@@ -128,6 +128,31 @@ def test_missing_omm_field(tmp_path, fmt, key):
         read_catalog(path, on_error="refuse")
 
 
+@pytest.mark.parametrize("fmt", ["kvn", "xml"])
+def test_a_field_given_twice_rejects_its_message(tmp_path, fmt):
+    """ECCENTRICITY twice (0.0002, then 0.9) would silently make a GEO object HEO: which is meant?"""
+    good = tle_to_fields(*GOOD)
+    text = WRITERS[fmt]([good, _omm_record()])
+    end = text.index("\n", text.index("ECCENTRICITY", text.index(NAME)))  # the second message's line
+    again = "ECCENTRICITY = 0.9\n" if fmt == "kvn" else "<ECCENTRICITY>0.9</ECCENTRICITY>\n"
+    text = text[:end + 1] + again + text[end + 1:]
+    path = tmp_path / f"twice.{fmt}"
+    path.write_text(text)
+    with pytest.warns(CatalogWarning, match="ECCENTRICITY: given twice in one message"):
+        cat = read_catalog(path)
+    assert cat.norad_ids.tolist() == [28626] and cat.rejected[0].field == "ECCENTRICITY"
+
+
+def test_a_csv_column_given_twice_refuses_the_file(tmp_path):
+    text = WRITERS["csv"]([tle_to_fields(*GOOD)])
+    header, rest = text.split("\n", 1)
+    row, tail = rest.split("\n", 1)
+    path = tmp_path / "twice.csv"
+    path.write_text(f"{header},MEAN_MOTION\n{row},15.0\n{tail}")
+    with pytest.raises(CatalogError, match=r"twice.csv:1: column 'MEAN_MOTION' appears twice in the CSV header"):
+        read_catalog(path)
+
+
 @pytest.mark.parametrize("fmt", ["kvn", "csv", "xml"])
 def test_bad_omm_values(tmp_path, fmt):
     recs = [dict(_omm_record(), MEAN_MOTION="1.0O778054"), dict(_omm_record(), ECCENTRICITY="1.2"),
