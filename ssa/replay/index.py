@@ -120,6 +120,9 @@ class RecordingIndex:
         self.metadata: dict[str, str] = dict(mf.metadata[_METADATA_NAME])
         self.result_metadata: dict[str, str] = dict(mf.metadata.get(_RESULT_NAME, {}))
         fmt = self.metadata.get("recording_format")
+        if fmt is None:
+            raise RecordingError(f"{path}: its 'ssa-sim' metadata record has no recording_format (keys "
+                                 f"{sorted(self.metadata)[:8]}): damaged, or not written by ssa-sim")
         if fmt not in SUPPORTED_FORMATS:
             raise RecordingError(f"{path}: recording format {fmt!r} is not supported; this ssa-sim reads format "
                                  f"{', '.join(SUPPORTED_FORMATS)}")

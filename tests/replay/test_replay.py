@@ -473,6 +473,10 @@ def test_mcap_files_from_other_programs_are_refused(tmp_path):
     _foreign_mcap(tmp_path / "future.mcap", metadata={"recording_format": "2"})
     with pytest.raises(RecordingError, match="recording format '2' is not supported"):
         open_recording(tmp_path / "future.mcap")
+    _foreign_mcap(tmp_path / "flipped.mcap", metadata={"recording_formas": "1"})  # a bit flip in the key
+    with pytest.raises(RecordingError, match=r"metadata record has no recording_format \(keys \['recording_formas'\]\)"
+                       r": damaged, or not written by ssa-sim"):
+        open_recording(tmp_path / "flipped.mcap")
 
 
 def test_file_killed_before_the_configuration_is_refused(small, tmp_path):
