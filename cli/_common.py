@@ -85,17 +85,23 @@ FLAG_PATHS = {"--duration": ("duration", ("simulation.duration_s", "simulation.d
 def refuse_flag_and_set(sets: dict, args) -> None:
     """InputError if a flag of :data:`FLAG_PATHS` given in ``args`` also comes as a ``--set``
     of one of its paths: one of the two would be lost."""
+    refuse_flag_and(args, {path: f"--set {path}={value!r}" for path, value in sets.items()}, "run")
+
+
+def refuse_flag_and(args, given: dict, noun: str, skip: tuple[str, ...] = ()) -> None:
+    """InputError if a flag of :data:`FLAG_PATHS` (but those in ``skip``) given in ``args``
+    sets a scenario path that ``given`` (path -> how the user gave it, e.g. ``--sweep PATH``)
+    sets too: one of the two would be lost. ``noun``: what the value belongs to (run, runs)."""
     from ssa.scenario.overrides import parse_path
 
     for flag, (attr, paths) in FLAG_PATHS.items():
         value = getattr(args, attr, None)
-        if value is None:
+        if value is None or flag in skip:
             continue
         mine = [parse_path(p) for p in paths]
-        for path in sets:
+        for path, shown in given.items():
             if parse_path(path) in mine:
-                raise InputError(f"{flag}: {value:g} and --set {path}={sets[path]!r} set the same value of "
-                                 "the run; give one of them")
+                raise InputError(f"{flag}: {value:g} and {shown} set the same value of the {noun}; give one of them")
 
 
 def print_scenario_warnings(caught) -> None:

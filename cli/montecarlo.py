@@ -16,7 +16,7 @@ import sys
 import warnings
 from pathlib import Path
 
-from cli._common import (FLAG_PATHS, add_overwrite, add_set, as_flags, parse_sets, print_scenario_warnings,
+from cli._common import (add_overwrite, add_set, as_flags, parse_sets, print_scenario_warnings, refuse_flag_and,
                          refuse_flag_and_set)
 from ssa.errors import InputError
 from ssa.io.files import check_output_file
@@ -197,12 +197,8 @@ def run(args) -> int:
         sets = parse_sets(args.set)
         refuse_flag_and_set(sets, args)
         swept = _swept_paths(args.sweep)
-        for flag, (attr, paths) in FLAG_PATHS.items():
-            value = getattr(args, attr, None)
-            for key in (tuple(parse_path(p)) for p in paths):
-                if value is not None and key in swept and flag != "--seed":  # --seed here is the master seed
-                    raise InputError(f"{flag}: {value:g} and --sweep {swept[key]} set the same value of the runs; "
-                                     "give one of them")
+        refuse_flag_and(args, {path: f"--sweep {path}" for path in swept.values()}, "runs",
+                        skip=("--seed",))  # montecarlo's --seed is the master seed, not simulation.seed
         for path in sets:
             key = tuple(parse_path(path))
             if key in swept:

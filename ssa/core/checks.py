@@ -55,16 +55,19 @@ def check_looks(name, value, minimum=0):
     return v
 
 
-def check_psd(name, a, rtol=1e-9):
+def check_psd(name, a, rtol=1e-9) -> np.ndarray:
     """ValueError naming ``name`` unless every (..., n, n) matrix of ``a`` is finite, symmetric
-    and positive semi-definite, both to ``rtol`` of its largest magnitude (rounding is allowed)."""
+    and positive semi-definite, both to ``rtol`` of its largest magnitude (rounding is allowed).
+    Returns the eigenvalues (..., n), ascending (``numpy.linalg.eigvalsh``), for a caller that needs them."""
     a = np.asarray(a, dtype=np.float64)
     if not np.all(np.isfinite(a)):
         raise ValueError(f"{name} must be finite; got non-finite entries")
     scale = np.max(np.abs(a), axis=(-2, -1), initial=0.0)
     if np.any(np.abs(a - np.swapaxes(a, -1, -2)).max(axis=(-2, -1), initial=0.0) > rtol * scale):
         raise ValueError(f"{name} must be symmetric; got {a.tolist() if a.size <= 16 else 'an asymmetric matrix'}")
-    low = np.linalg.eigvalsh(a)[..., 0]
+    lam = np.linalg.eigvalsh(a)
+    low = lam[..., 0]
     bad = low < -rtol * scale
     if np.any(bad):
         raise ValueError(f"{name} must be positive semi-definite; got an eigenvalue {float(low[bad].flat[0])!r}")
+    return lam

@@ -92,13 +92,13 @@ def uniform_miss_probability(cov, epsilon: float, *, method: str = "exact", samp
     if eps <= 0:
         raise ValueError(f"epsilon must be > 0; got {epsilon!r}")
     c = _cov(cov)
-    check_psd("cov", c)
+    eig = check_psd("cov", c)
     n = c.shape[-1]
     if n == 1:
         var = c[..., 0, 0]
         with np.errstate(divide="ignore"):
             return np.where(var > 0, erfc(eps / np.sqrt(2.0 * np.where(var > 0, var, 1.0))), 0.0)
-    lam = np.clip(np.linalg.eigvalsh(c), 0.0, None)  # (..., n)
+    lam = np.clip(eig, 0.0, None)  # (..., n)
     if method == "exact":
         flat = lam.reshape(-1, n)
         out = np.array([_exact_sf(row, eps * eps) for row in flat])

@@ -67,7 +67,7 @@ def check_epoch(value: str) -> _dt.datetime | None:
     1970-01-01 .. 2262-04-11T23:47:16.854775 UTC (log times are int64 nanoseconds since 1970).
     """
     dt = epoch_datetime(value)
-    day = dt if dt is not None else _dt.datetime.fromisoformat(value.strip()[:10])  # a leap second's day
+    day = dt if dt is not None else _dt.datetime.fromisoformat(value[:10])  # a leap second's day
     if not EPOCH_MIN <= day < EPOCH_MAX:
         raise ValueError(f"expected an epoch from {EPOCH_MIN:%Y-%m-%d} to {EPOCH_MAX.isoformat()} UTC "
                          "(recording log times are nanoseconds since 1970 in a signed 64-bit integer)")
