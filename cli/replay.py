@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import argparse
 
-from cli._common import add_overwrite, open_recording_warned
+from cli._common import add_overwrite, as_flags, open_recording_warned
 from ssa.errors import InputError
 from ssa.io.files import check_output_file, same_file
 
@@ -73,7 +73,8 @@ def run(args) -> int:
             if has_tracking(rec):
                 print("\n" + "\n".join(summary_lines(rec)))
         else:
-            series = rec.cell_series(args.cell, args.sensor)
+            with as_flags({"cell": "--cell", "sensor_id": "--sensor"}):
+                series = rec.cell_series(args.cell, args.sensor)
             names = {s.id: s.name for s in rec.sensors}
             print(format_cell_series(series, names, every=args.every, changes=args.changes))
             if not args.csv:

@@ -420,7 +420,7 @@ class RecordingIndex:
         except (ValueError, TypeError, OverflowError):
             ok = False
         if not ok:
-            raise InputError(f"sensor id {sensor_id!r} is not in the recording; its sensors are {self._sid_list}")
+            raise InputError(f"sensor_id {sensor_id!r} is not in the recording; its sensors are {self._sid_list}")
         return self._sid_list.index(sid)
 
     def _sensor_rows(self, sensor_id) -> list[int]:

@@ -510,7 +510,7 @@ def test_cell_out_of_range_names_the_range(rec, cell, words):
 
 @pytest.mark.parametrize("sensor", [3, -1, "a", 1.5])
 def test_unknown_sensor_names_the_sensors(rec, sensor):
-    with pytest.raises(InputError, match=r"sensor id .* is not in the recording; its sensors are \[1, 2\]"):
+    with pytest.raises(InputError, match=r"sensor_id .* is not in the recording; its sensors are \[1, 2\]"):
         rec.belief(sensor, 3)
     with pytest.raises(InputError, match="sensors are"):
         rec.cell_series(1, sensor_id=[1, sensor])
@@ -529,7 +529,7 @@ def test_a_bool_or_a_numeric_text_is_not_taken_for_an_integer(rec):
     """int() would read True as 1 and '3' as 3: the queries refuse them as they refuse 1.5."""
     with pytest.raises(InputError, match=r"^step '3' is not an integer step number"):
         rec.belief(1, "3")
-    with pytest.raises(InputError, match=r"^sensor id True is not in the recording"):
+    with pytest.raises(InputError, match=r"^sensor_id True is not in the recording"):
         rec.belief(True, 0)
     with pytest.raises(InputError, match=r"^cell '5' is not an integer cell index"):
         rec.cell_series("5")
