@@ -162,7 +162,7 @@ def _swept_paths(sweeps: list[str]) -> dict[tuple, str]:
 
 
 def run(args) -> int:
-    from ssa.scenario import ScenarioWarning, load_scenario, scenario_with
+    from ssa.scenario import ScenarioWarning, load_scenario, simulation_overrides
     from ssa.scenario.overrides import parse_path
     from ssa.study import plan_study, plot_metric
 
@@ -193,7 +193,6 @@ def run(args) -> int:
 
     with warnings.catch_warnings(record=True) as caught:  # the scenario's and each sweep point's, as run prints them
         warnings.simplefilter("always", ScenarioWarning)
-        scenario = load_scenario(args.scenario)
         sets = parse_sets(args.set)
         refuse_flag_and_set(sets, args)
         swept = _swept_paths(args.sweep)
@@ -203,8 +202,7 @@ def run(args) -> int:
             key = tuple(parse_path(path))
             if key in swept:
                 raise InputError(f"--set {path}: also swept by --sweep {swept[key]}; give one of them")
-        scenario = scenario_with(scenario, sets)
-        scenario = scenario.with_overrides(duration_s=args.duration, step_s=args.step)
+        scenario = load_scenario(args.scenario, {**sets, **simulation_overrides(args.duration, args.step)})
         with as_flags(FLAGS):
             plan = plan_study(scenario, args.runs, args.sweep, master_seed=args.seed,
                               common_seeds=not args.independent_seeds, record_dir=args.record_dir,

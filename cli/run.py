@@ -72,7 +72,7 @@ def _output_path(args, source: str) -> Path | None:
 def run(args) -> int:
     from ssa.sim.build import build_world
     from ssa.sim.run import record_world
-    from ssa.scenario import load_scenario, scenario_with
+    from ssa.scenario import load_scenario, simulation_overrides
     from ssa.sim.loop import simulate
     from ssa.sim.summary import format_summary
 
@@ -81,11 +81,9 @@ def run(args) -> int:
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
         source = args.builtin or args.scenario or DEFAULT_SCENARIO
-        scenario = load_scenario(source)
         sets = parse_sets(args.set)
         refuse_flag_and_set(sets, args)
-        scenario = scenario_with(scenario, sets)
-        scenario = scenario.with_overrides(duration_s=args.duration, step_s=args.step, seed=args.seed)
+        scenario = load_scenario(source, {**sets, **simulation_overrides(args.duration, args.step, args.seed)})
     for w in caught:
         print(f"ssa-sim: warning: {w.message}", file=sys.stderr)
     command_line = shlex.join(["ssa-sim", *sys.argv[1:]]) if sys.argv and sys.argv[0] else "ssa-sim run"

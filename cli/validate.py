@@ -21,11 +21,11 @@ def register(sub: argparse._SubParsersAction) -> None:
 
 
 def run(args) -> int:
-    from ssa.scenario import ScenarioWarning, describe, load_scenario, scenario_with
+    from ssa.scenario import ScenarioWarning, describe, load_scenario
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", ScenarioWarning)
-        scenario = scenario_with(load_scenario(args.scenario), parse_sets(args.set))
+        scenario = load_scenario(args.scenario, parse_sets(args.set))
     print(describe(scenario))
     print_scenario_warnings(caught)
     return 0

@@ -25,7 +25,7 @@ from ssa.scenario.loading import (
 )
 from ssa.scenario.decision import Belief, Decision, Recording
 from ssa.scenario.domain import Domain, Prior, PriorOverride
-from ssa.scenario.model import Scenario, scenario_with, validate_data
+from ssa.scenario.model import Scenario, scenario_with, simulation_overrides, validate_data
 from ssa.scenario.objects import LABEL_CODES, LABEL_NAMES, ObjectSpec, Population
 from ssa.scenario.sensor_specs import GroundSensor, Likelihood, Region, SpaceSensor
 from ssa.scenario.simulation import Simulation
@@ -35,5 +35,5 @@ __all__ = [
     "Belief", "Decision", "Domain", "GroundSensor", "LABEL_CODES", "LABEL_NAMES", "Likelihood", "ObjectSpec",
     "Population", "Prior", "PriorOverride", "Problem", "Recording", "Region", "Scenario", "ScenarioError",
     "ScenarioWarning", "Simulation", "SpaceSensor", "DEFAULT_BUILTIN", "builtin_names", "builtin_text",
-    "describe", "load_scenario", "parse_scenario", "scenario_with", "validate_data",
+    "describe", "load_scenario", "parse_scenario", "scenario_with", "simulation_overrides", "validate_data",
 ]

@@ -8,10 +8,12 @@ import tomllib
 import warnings
 from importlib import resources
 from pathlib import Path
+from collections.abc import Mapping
+from typing import Any
 
 from ssa.scenario._problems import ScenarioError, ScenarioWarning
 from ssa.scenario.limits import MAX_FILE_BYTES, MAX_NESTING, format_bytes
-from ssa.scenario.model import Scenario, validate_data
+from ssa.scenario.model import Scenario, overridden, validate_data
 from ssa.scenario.toml_read import NumberRangeError, line_of, read_toml
 
 DEFAULT_BUILTIN = "sbss-paper"
@@ -36,6 +38,14 @@ def builtin_text(name: str) -> str:
 
 def parse_scenario(text: str, source: str = "<string>") -> Scenario:
     """Parse and validate scenario TOML text. Emits a ScenarioWarning per ``Scenario.warnings``."""
+    scenario = _parse(text, source)
+    level = _caller_level()
+    for message in scenario.warnings:
+        warnings.warn(ScenarioWarning(f"scenario {source}: {message}"), stacklevel=level)
+    return scenario
+
+
+def _parse(text: str, source: str) -> Scenario:
     if text.startswith("\ufeff"):
         raise ScenarioError(f"invalid scenario {source}: the text starts with a UTF-8 byte order mark (BOM, "
                             "bytes EF BB BF), which TOML does not allow; save the file as UTF-8 without a BOM")
@@ -51,9 +61,6 @@ def parse_scenario(text: str, source: str = "<string>") -> Scenario:
                             f"reader{_deep_line(text)} (a scenario needs at most 5 levels)") from None
     scenario = validate_data(data, source)
     scenario._source_text = text
-    level = _caller_level()
-    for message in scenario.warnings:
-        warnings.warn(ScenarioWarning(f"scenario {source}: {message}"), stacklevel=level)
     return scenario
 
 
@@ -103,12 +110,33 @@ def _looks_like_path(s: str) -> bool:
     return s.endswith(".toml") or os.sep in s or (os.altsep is not None and os.altsep in s)
 
 
-def load_scenario(path_or_name: str | os.PathLike) -> Scenario:
+def load_scenario(path_or_name: str | os.PathLike, overrides: Mapping[str, Any] | None = None) -> Scenario:
     """Load a scenario from an existing file path, else a built-in name (``sbss-paper``, ...).
 
+    ``overrides``: dotted-path values (as :func:`ssa.scenario.scenario_with`) applied before
+    any ScenarioWarning is emitted, so that only the warnings of the scenario that results
+    are given (a catalog the overrides remove warns of nothing).
     Raises ScenarioError (an InputError) for a missing/unreadable file, a TOML syntax
     error (with line and column), an unknown built-in name, or an invalid scenario.
     """
+    text, source = _read(path_or_name)
+    scenario = _parse(text, source)
+    messages = [(f"scenario {source}", m) for m in scenario.warnings]
+    if overrides:
+        out, shown = overridden(scenario, overrides)
+        own = set(scenario.warnings)
+        messages = [(f"scenario {source}" if m in own else f"scenario {source} after override {shown}", m)
+                    for m in out.warnings]
+        messages.sort(key=lambda pm: pm[1] not in own)  # the file's own first, as without overrides
+        scenario = out
+    level = _caller_level()
+    for prefix, message in messages:
+        warnings.warn(ScenarioWarning(f"{prefix}: {message}"), stacklevel=level)
+    return scenario
+
+
+def _read(path_or_name) -> tuple[str, str]:
+    """(TOML text, source label) of a scenario file path or built-in name."""
     is_path_obj = isinstance(path_or_name, os.PathLike)
     text_arg = os.fspath(path_or_name)
     if not isinstance(text_arg, str):
@@ -127,12 +155,12 @@ def load_scenario(path_or_name: str | os.PathLike) -> Scenario:
                                 f"(byte {exc.start}: {exc.reason})") from None
         except OSError as exc:
             raise ScenarioError(f"cannot read scenario file {text_arg!r}: {exc.strerror or exc}") from None
-        return parse_scenario(text, source=text_arg)
+        return text, text_arg
     if path.exists():
         raise ScenarioError(f"cannot read scenario file {text_arg!r}: not a regular file")
     names = builtin_names()
     if not is_path_obj and text_arg in names:
-        return parse_scenario(builtin_text(text_arg), source=f"builtin:{text_arg}")
+        return builtin_text(text_arg), f"builtin:{text_arg}"
     if is_path_obj or _looks_like_path(text_arg):
         raise ScenarioError(f"cannot read scenario file {text_arg!r}: no such file "
                             f"(built-in scenarios: {', '.join(names)})")

@@ -122,8 +122,7 @@ class Scenario(ScenarioModel):
     def with_overrides(self, duration_s: float | None = None, step_s: float | None = None,
                        seed: int | None = None) -> "Scenario":
         """A re-validated copy with simulation.duration_s / step_s / seed replaced (None: keep)."""
-        values = {"simulation.duration_s": duration_s, "simulation.step_s": step_s, "simulation.seed": seed}
-        return scenario_with(self, {k: v for k, v in values.items() if v is not None})
+        return scenario_with(self, simulation_overrides(duration_s, step_s, seed))
 
     def to_toml(self) -> str:
         """The effective configuration as TOML text (parses back to an equal scenario)."""
@@ -359,21 +358,36 @@ def _toml_key(key) -> str:
     return key if key and re.fullmatch(r"[A-Za-z0-9_-]+", key) else as_toml(key)
 
 
-def scenario_with(scenario: Scenario, overrides: Mapping[str, Any]) -> Scenario:
-    """A re-validated copy of ``scenario`` with values replaced at dotted paths.
+def simulation_overrides(duration_s: float | None = None, step_s: float | None = None,
+                         seed: int | None = None) -> dict:
+    """The dotted-path overrides of simulation.duration_s [s] / step_s [s] / seed (None: not given)."""
+    values = {"simulation.duration_s": duration_s, "simulation.step_s": step_s, "simulation.seed": seed}
+    return {k: v for k, v in values.items() if v is not None}
 
-    Paths use the file's keys; list items are 0-based indices (``sensors[0]``). An
-    unknown key or index, or a value that breaks a rule, raises ``ScenarioError``
-    (an ``InputError``) naming the path (``ssa.scenario.overrides``).
-    """
-    if not overrides:
-        return scenario
+
+def overridden(scenario: Scenario, overrides: Mapping[str, Any]) -> tuple[Scenario, str]:
+    """The re-validated copy of :func:`scenario_with`, without warnings, and the overrides as
+    shown in messages (``a.b=1, c="x"``)."""
     data = scenario.model_dump(exclude_none=True)
     applied = apply_overrides(data, overrides)
     shown = ", ".join(f"{k}={as_toml(v)}" for k, v in applied.items())
     out = validate_data(data, scenario.source, context=f" after override {shown}")
     out._source_text = scenario.source_text
     out._overrides = {**scenario.overrides, **applied}
+    return out, shown
+
+
+def scenario_with(scenario: Scenario, overrides: Mapping[str, Any]) -> Scenario:
+    """A re-validated copy of ``scenario`` with values replaced at dotted paths.
+
+    Paths use the file's keys; list items are 0-based indices (``sensors[0]``). An
+    unknown key or index, or a value that breaks a rule, raises ``ScenarioError``
+    (an ``InputError``) naming the path (``ssa.scenario.overrides``). Emits a
+    ScenarioWarning for each warning the overrides added.
+    """
+    if not overrides:
+        return scenario
+    out, shown = overridden(scenario, overrides)
     before = set(scenario.warnings)
     for message in out.warnings:  # what the overrides made questionable, as parse_scenario warns of the file's own
         if message not in before:

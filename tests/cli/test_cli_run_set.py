@@ -59,3 +59,15 @@ def test_set_turns_tracking_on_and_the_recording_has_its_topics(tmp_path, monkey
     with open(out, "rb") as fh:
         topics = {c.topic for c in make_reader(fh).get_summary().channels.values()}
     assert {"/ssa/tracks", "/ssa/measurements"} <= topics
+
+
+@pytest.mark.parametrize("command", [["run", "--no-record", "-q"], ["validate"]])
+def test_warnings_an_override_settles_are_not_printed(command, tmp_path, capsys, monkeypatch):
+    """geo-catalog warns of two of its catalog's objects; with its catalogs removed by --set
+    there is nothing to warn of, and nothing is printed (it used to warn of the file's catalog)."""
+    monkeypatch.chdir(tmp_path)
+    assert main([command[0], "geo-catalog", *command[1:], "--set", "simulation.duration_s=600"]) == 0
+    assert capsys.readouterr().err.count("ssa-sim: warning: scenario builtin:geo-catalog: catalogs[0]:") == 2
+    assert main([command[0], "geo-catalog", *command[1:], "--set", "simulation.duration_s=600",
+                 "--set", "catalogs=[]"]) == 0
+    assert "warning" not in capsys.readouterr().err

@@ -707,3 +707,27 @@ def test_an_override_that_changes_nothing_questionable_warns_of_nothing():
     file's own warnings (parse_scenario's)."""
     _, said = _warned({"decision.gamma": 0.02})
     assert said == []
+
+
+def _loaded_warnings(base, overrides):
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        s = load_scenario(base, overrides)
+    return s, [str(w.message) for w in caught if issubclass(w.category, ScenarioWarning)]
+
+
+def test_load_with_overrides_warns_only_of_the_scenario_that_results():
+    """The file's warnings that an override settles are not given (geo-catalog's catalog
+    warnings with its catalogs removed); those that remain come first and read as the file's,
+    those the overrides add name them; the result equals scenario_with's."""
+    _, plain = _loaded_warnings("geo-catalog", None)
+    assert len(plain) >= 2 and all(m.startswith("scenario builtin:geo-catalog: catalogs[0]:") for m in plain)
+    s, said = _loaded_warnings("geo-catalog", {"catalogs": []})
+    assert said == [] and s.warnings == [] and s.overrides == {"catalogs": []}
+    lowered = {"sensors[0].likelihood.beta_diag": [0.45, 0.8, 0.9]}
+    s, said = _loaded_warnings("geo-catalog", lowered)
+    assert said[:len(plain)] == plain and len(said) == len(plain) + 1
+    assert said[-1].startswith("scenario builtin:geo-catalog after override sensors[0].likelihood.beta_diag=")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        assert s == scenario_with(load_scenario("geo-catalog"), lowered)
