@@ -35,7 +35,7 @@ from ssa.scenario.domain import Domain, Prior
 from ssa.scenario.fields import ScenarioModel
 from ssa.scenario.limits import MAX_NESTING, MAX_RUN_BYTES, format_bytes, run_memory_estimate, too_deep
 from ssa.scenario.objects import ObjectSpec, Population
-from ssa.scenario.overrides import apply_overrides
+from ssa.scenario.overrides import apply_overrides, parse_path
 from ssa.scenario.sensor_specs import Sensor
 from ssa.scenario.simulation import Simulation
 
@@ -369,6 +369,11 @@ def overridden(scenario: Scenario, overrides: Mapping[str, Any]) -> tuple[Scenar
     """The re-validated copy of :func:`scenario_with`, without warnings, and the overrides as
     shown in messages (``a.b=1, c="x"``)."""
     data = scenario.model_dump(exclude_none=True)
+    for path in overrides:  # a sensor changing kind keeps what was written, not its old kind's defaults
+        parts = parse_path(path)
+        if (len(parts) == 3 and parts[0] == "sensors" and parts[2] == "kind" and isinstance(parts[1], int)
+                and parts[1] < len(scenario.sensors)):
+            data["sensors"][parts[1]] = scenario.sensors[parts[1]].model_dump(exclude_none=True, exclude_unset=True)
     applied = apply_overrides(data, overrides)
     shown = ", ".join(f"{k}={as_toml(v)}" for k, v in applied.items())
     out = validate_data(data, scenario.source, context=f" after override {shown}")

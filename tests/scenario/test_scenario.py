@@ -731,3 +731,16 @@ def test_load_with_overrides_warns_only_of_the_scenario_that_results():
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         assert s == scenario_with(load_scenario("geo-catalog"), lowered)
+
+
+def test_a_sensor_changing_kind_is_judged_by_what_the_file_wrote():
+    """sbss-paper's V1 is a space sensor; made a ground sensor by an override, the problems
+    named are the orbital elements the file gives it, not its kind's filled-in defaults
+    (min_perigee_alt_km was listed, a key the file never wrote); and a ground sensor made a
+    space sensor with an orbit is valid (its default altitude_km no longer stands in the way)."""
+    with pytest.raises(ScenarioError) as info:
+        scenario_with(load_scenario("sbss-paper"), {"sensors[0].kind": "ground"})
+    paths = sorted(p.path for p in info.value.problems)
+    assert paths == sorted(f"sensors[0].{k}" for k in ("a_km", "e", "omega_deg", "M_deg")), paths
+    s = scenario_with(load_scenario("sbss-paper"), {"sensors[2].kind": "space", "sensors[2].a_km": 8000.0})
+    assert s.sensors[2].kind == "space" and s.sensors[2].a_km == 8000.0 and s.sensors[2].name == "V3-ground"
