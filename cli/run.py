@@ -11,7 +11,7 @@ import warnings
 from pathlib import Path
 
 from cli._common import add_overwrite, add_set, parse_sets, refuse_flag_and_set
-from ssa.errors import InputError
+from ssa.errors import InputError, ModelError
 from ssa.io.files import check_output_file
 
 DEFAULT_SCENARIO = "sbss-paper"
@@ -102,6 +102,8 @@ def run(args) -> int:
     except Exception as exc:
         kept = "" if path is None else (f"; the existing {str(path)!r} is untouched" if existed
                                         else "; no recording written")
+        if isinstance(exc, ModelError):  # the scenario's model, not the disk: exit 2 with where and why
+            raise ModelError(f"run stopped: {exc}{kept}") from None
         if path is not None and isinstance(exc, (OSError, InputError)):  # disk full, quota, I/O error
             reason = getattr(exc, "strerror", None) or str(exc)
             raise InputError(f"--output: {str(path)!r} could not be written ({reason}){kept}") from None

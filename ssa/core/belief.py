@@ -20,6 +20,7 @@ from sensors.likelihood import ROW_SUM_TOL, check_distribution
 from ssa.core import belief_kernels as _kernels
 
 __all__ = [
+    "ImpossibleObservation",
     "log_belief",
     "to_log_likelihood",
     "fused_update",
@@ -201,13 +202,21 @@ def fused_update(logp: np.ndarray, cells, values, log_likelihood, sensor=None) -
     return touched
 
 
+class ImpossibleObservation(ValueError):
+    """Observations that rule out every state of some belief rows: the likelihood's zeros
+    exclude every state the row allowed. ``rows`` (R,) int64: those flat rows (now NaN)."""
+
+    def __init__(self, message: str, rows: np.ndarray):
+        super().__init__(message)
+        self.rows = rows
+
+
 def _raise_impossible(logp, touched):
     dead = touched[np.isnan(logp[touched, 0])]
-    raise ValueError(
+    raise ImpossibleObservation(
         f"the belief rows of {dead.size} updated cell(s) are now NaN (first: {dead[:5].tolist()}): "
         "the observations rule out every state (the likelihood has zeros inconsistent with the "
-        "belief), or the rows held NaN or +inf before the update"
-    )
+        "belief), or the rows held NaN or +inf before the update", np.asarray(dead, dtype=np.int64))
 
 
 def fused_update_reference(logp: np.ndarray, cells, values, log_likelihood, sensor=None) -> np.ndarray:

@@ -275,6 +275,12 @@ class Scenario(ScenarioModel):
                 out.append(f"sensors[{i}].likelihood: P(Y = i | X = i) <= 0.5 for state(s) {weak} "
                            f"(diagonal {diag}); the seed assumes a 'good' sensor with "
                            f"beta_ii > 0.5 (5.3.1) and fusion convergence needs it (2.4.5)")
+            zeros = s.likelihood.zeros
+            if zeros:
+                out.append(f"sensors[{i}].likelihood: P(Y = y | X = x) = 0 for (x, y) in {zeros}: one observation "
+                           "rules a state out of a cell for good, and if the cell's truth is in that state later (an "
+                           "object moving in or out, or a prior of 0 for its true state) an observation contradicts "
+                           "every state left and the run stops with an error; entries > 0 avoid it")
         first_named: dict[str, int] = {}
         for i, s in enumerate(self.sensors):
             if s.name is not None and first_named.setdefault(s.name, i) != i:

@@ -73,6 +73,19 @@ class Likelihood(ScenarioModel):
         return self
 
     @property
+    def zeros(self) -> list[tuple[int, int]]:
+        """The (x, y) with P(Y = y | X = x) = 0 (matrix, or the error model's)."""
+        if self.matrix is not None:
+            m = self.matrix
+        else:
+            from sensors.likelihood import LikelihoodWarning, likelihood_from_error_model
+
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore", LikelihoodWarning)
+                m = likelihood_from_error_model(self.beta_diag, self.nu)
+        return [(i, j) for i in range(K) for j in range(K) if float(m[i][j]) == 0.0]
+
+    @property
     def diagonal(self) -> list[float]:
         """P(Y = i | X = i) for i = 0, 1, 2 (the error model's beta_diag)."""
         if self.matrix is not None:

@@ -41,11 +41,12 @@ from orbits.constants import OMEGA_EARTH
 from orbits.earth import inertial_to_fixed
 from sensors.geometry import FieldOfRegard, links_from_reach
 from sensors.observe import ObservationSampler
-from ssa.core.belief import entropy, log_belief, probabilities, to_log_likelihood
+from ssa.core.belief import ImpossibleObservation, entropy, log_belief, probabilities, to_log_likelihood
 from ssa.core.fusion import fuse_step
 from ssa.core.seeds import observation_rngs
 from ssa.core.outcomes import advance_first_times, error_counts, no_first_times, outcome_records, truth_of_cells
 from ssa.core.records import ObjectOutcome, SensorStep, StepMetrics, StepRecord
+from ssa.errors import ModelError
 from ssa.sim.world import World
 
 #: per-sensor metric names kept for every step, in ``SimulationResult.metrics``
@@ -105,6 +106,19 @@ class SimulationResult:
 def _policy_c_obs(policy, J: np.ndarray) -> np.ndarray:
     gamma = getattr(policy, "gamma", None)
     return gamma * J if gamma is not None else np.full_like(J, np.nan)
+
+
+def impossible_observation(rows: np.ndarray, step: int, t: float, n_cells: int, sensors) -> ModelError:
+    """The error for belief rows (flat sensor * N + cell) that an observation emptied: where,
+    and what in the scenario leads there."""
+    s, cell = divmod(int(rows[0]), n_cells)
+    more = f" (and {len(rows) - 1} more (sensor, cell) pairs)" if len(rows) > 1 else ""
+    return ModelError(
+        f"step {step} (t = {t:g} s): the observations of cell {cell} fused into sensor {int(sensors.ids[s])} "
+        f"({sensors.names[s]})'s map rule out every state its belief allows{more}: a likelihood with zeros "
+        "(P(Y = y | X = x) = 0) met a cell whose true state the belief had ruled out (a prior of 0 for it, or "
+        "earlier looks before an object moved in or out); give every likelihood entry > 0, or a prior > 0 "
+        "for every state (sensors[i].likelihood, prior, prior.override)")
 
 
 class Simulation:
@@ -328,7 +342,10 @@ class Simulation:
         if self.tracker is not None:
             measurements = self.tracker.measure(obs_cells, track_looks, obj_cells, kin)
         links = self.links(kin.sensor_fixed)
-        touched, n_fused = self.fuse(obs_cells, obs_values, links)
+        try:
+            touched, n_fused = self.fuse(obs_cells, obs_values, links)
+        except ImpossibleObservation as exc:
+            raise impossible_observation(exc.rows, self.k, t, self.N, self.world.sensors) from None
         if moved is not None and len(moved):
             touched = np.union1d(touched, moved)
         if self.tracker is not None:  # what the observations said at tracked cells, bounded by the tracks

@@ -296,3 +296,61 @@ def test_an_empty_argument_is_refused_naming_it(argv, flag, tmp_path, monkeypatc
     code, _out, err = run_cli(argv)
     assert code == 2 and err.startswith(f"ssa-sim: error: {flag}: ") and "is empty; expected a value" in err, err
     assert sorted(p.name for p in tmp_path.iterdir()) == ["r.mcap"]
+
+
+_PERFECT = """name = "perfect"
+[simulation]
+epoch = "2011-03-20T00:00:00"
+duration_s = 600.0
+[domain]
+n_rings = 4
+n_sectors = 6
+[[objects]]
+id = 1
+label = "G"
+a_km = 42164.17
+longitude_deg = 10.0
+[[sensors]]
+id = 1
+kind = "ground"
+longitude_deg = 0.0
+field_of_regard = { range_km = 40000.0, half_angle_deg = 80.0 }
+likelihood = { matrix = [[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]] }
+[[prior.override]]
+cells = [18]
+probabilities = [0.5, 0.5, 0.0]
+"""
+
+
+@pytest.mark.parametrize("record", [True, False])
+def test_an_observation_the_belief_rules_out_stops_the_run_with_exit_2(record, tmp_path, capsys, monkeypatch):
+    """A perfect classifier looking at a G object in a cell whose prior gives G probability 0:
+    no state explains the observation (0/0). validate warns of the likelihood's zeros; run says
+    where the model broke and what to change, exit 2, no traceback, nothing written (it was a
+    ValueError, exit 1 and a traceback)."""
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "perfect.toml").write_text(_PERFECT)
+    assert main(["validate", "perfect.toml"]) == 0
+    assert "sensors[0].likelihood: P(Y = y | X = x) = 0 for (x, y) in [(0, 1)," in capsys.readouterr().err
+    rc = main(["run", "perfect.toml", "-q", *([] if record else ["--no-record"])])
+    err = capsys.readouterr().err
+    assert rc == 2 and "Traceback" not in err
+    assert ("ssa-sim: error: run stopped: step 0 (t = 0 s): the observations of cell 18 fused into sensor 1 "
+            "(ground-1)'s map rule out every state its belief allows") in err, err
+    assert "give every likelihood entry > 0" in err
+    assert err.rstrip().endswith("no recording written") == record
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["perfect.toml"]
+
+
+def test_the_same_run_from_python_raises_model_error(tmp_path):
+    import warnings
+
+    from ssa import simulate
+    from ssa.errors import InputError, ModelError
+
+    (tmp_path / "perfect.toml").write_text(_PERFECT)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        with pytest.raises(ModelError, match=r"^step 0 \(t = 0 s\): the observations of cell 18") as info:
+            simulate(str(tmp_path / "perfect.toml"))
+    assert isinstance(info.value, InputError)
