@@ -64,15 +64,27 @@ def run_pool(fn, items, engine, warm, bar, outcomes: list[TaskOutcome]) -> None:
     The tasks that were running then (told by their marks) are suspects, charged one
     death each; each suspect goes again alone on a fresh one-worker pool, where a death
     is its own; a task charged :data:`MAX_WORKER_DEATHS` times is failed with a message
-    saying so. The other unfinished tasks go again on a fresh pool, uncharged.
+    saying so. The other unfinished tasks go again on a fresh pool, uncharged, unless the
+    workers died before any task started, twice in a row (e.g. a script without the
+    ``__main__`` guard): then every task left is failed, saying why.
     """
     import tempfile
 
     deaths: dict[int, int] = {}
     todo = list(range(len(items)))
+    stillborn = 0  # pools in a row whose workers all died before any task started
     with tempfile.TemporaryDirectory(prefix="ssa-study-") as marks:
         while todo:
             broken, running = _pool_round(fn, items, todo, engine, warm, bar, outcomes, marks)
+            stillborn = stillborn + 1 if (len(broken) == len(todo) and not running) else 0
+            if stillborn >= MAX_WORKER_DEATHS:  # not a task's fault: no worker can start (see the message)
+                for i in broken:
+                    _failed(i, f"the worker processes died as they started, before any task ran ({stillborn} pools "
+                               "in a row): a script that calls run_study at its top level must call it under "
+                               "`if __name__ == \"__main__\":`, since each worker starts by importing the main "
+                               "module (docs/montecarlo.md); else the workers cannot start here (memory, process "
+                               "limits)", outcomes, bar)
+                return
             suspects = [i for i in broken if i in running]
             todo = [i for i in broken if i not in running]
             for i in suspects:
@@ -82,14 +94,14 @@ def run_pool(fn, items, engine, warm, bar, outcomes: list[TaskOutcome]) -> None:
                         break  # ran to its end this time
                     deaths[i] += 1
                 else:
-                    _worker_died(i, deaths[i], outcomes, bar)
+                    _failed(i, f"the worker running this task died {deaths[i]} times (killed, or out of memory)",
+                            outcomes, bar)
 
 
-def _worker_died(i: int, times: int, outcomes: list[TaskOutcome], bar) -> None:
+def _failed(i: int, why: str, outcomes: list[TaskOutcome], bar) -> None:
     from concurrent.futures.process import BrokenProcessPool
 
-    outcomes.append(failed_outcome(i, BrokenProcessPool(
-        f"the worker running this task died {times} times (killed, or out of memory)")))
+    outcomes.append(failed_outcome(i, BrokenProcessPool(why)))
     if bar is not None:
         bar.update(1)
 
