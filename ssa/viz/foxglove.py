@@ -379,9 +379,11 @@ def export_foxglove(in_path, out_path, *, max_arc_step_deg: float = 5.0, overwri
             w.start(profile="", library=f"ssa-sim {__version__} (export-foxglove)")
             scene = _SceneWriter(w, static, math.radians(max_arc_step_deg))
 
+            complete = set(rec.steps.tolist())  # steps in every per-step topic (a killed run's last may not be)
+
             def flush():
                 nonlocal pending, pending_step
-                if pending_step is not None and "truth" in pending and "sensors" in pending:
+                if pending_step in complete and "truth" in pending and "sensors" in pending:
                     for s in pending["sensors"].sensors:
                         _check_cells(np.frombuffer(s.field_of_regard, "<i4"), rec.n_cells, src)
                     scene.write_step(pending_step, pending["ns"], pending["truth"], pending["sensors"],

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import warnings
+
 import math
 from collections import Counter, defaultdict
 
@@ -279,6 +281,33 @@ def test_partial_input_exports_what_is_complete(tmp_path):
     assert res.truncated and 0 < res.steps < _n_steps(path)
     _, msgs = _raw(tmp_path / "out.mcap")
     assert sum(m[0] == fx.TOPIC_SCENE for m in msgs) == res.steps
+
+
+def test_a_killed_runs_last_incomplete_step_is_not_exported(tmp_path):
+    """A file cut inside a chunk ends with a step whose truth and sensors were written but
+    not its metrics: replay does not count it, and the export (which drew it and said one
+    step more) no longer does either."""
+    from ssa.io.writer import Recorder
+    from ssa.replay import open_recording
+    from ssa.scenario import load_scenario
+    from ssa.sim.build import build_world
+    from ssa.sim.loop import simulate
+
+    world, run = build_world(load_scenario("sbss-paper").with_overrides(duration_s=3 * 3600.0), command_line="test")
+    path = tmp_path / "run.mcap"
+    rec = Recorder(path, run)  # the default flush: many steps a chunk, as `ssa-sim run` writes
+    rec.close(outcomes=simulate(world, record=rec).outcomes)
+    data = path.read_bytes()
+    cut = tmp_path / "cut.mcap"
+    for frac in (0.5, 0.7):
+        cut.write_bytes(data[: int(len(data) * frac)])
+        res = fx.export_foxglove(cut, tmp_path / "out.mcap", overwrite=True)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            with open_recording(cut) as r:
+                assert res.truncated and res.steps == r.n_steps, (frac, res.steps, r.n_steps)
+        _, msgs = _raw(tmp_path / "out.mcap")
+        assert sum(m[0] == fx.TOPIC_SCENE for m in msgs) == res.steps
 
 
 def test_bad_paths_are_input_errors_and_leave_nothing(recording, tmp_path):
