@@ -51,9 +51,28 @@ def _caused_by_interrupt(exc: BaseException) -> bool:
     return False
 
 
+def _terminated(signum, frame):  # noqa: ARG001
+    raise KeyboardInterrupt
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run one ``ssa-sim`` command; returns the exit code. Ctrl-C at any moment, imports
-    included, gives 130 and one line, never a traceback."""
+    included, gives 130 and one line, never a traceback; so does SIGTERM, which, like
+    Ctrl-C, leaves no half-written output (``run`` and ``montecarlo`` finish their files)."""
+    import signal
+    import threading
+
+    old = None
+    if threading.current_thread() is threading.main_thread():
+        old = signal.signal(signal.SIGTERM, _terminated)
+    try:
+        return _main_interruptible(argv)
+    finally:
+        if old is not None:
+            signal.signal(signal.SIGTERM, old)
+
+
+def _main_interruptible(argv: list[str] | None) -> int:
     try:
         return _main(argv)
     except KeyboardInterrupt:

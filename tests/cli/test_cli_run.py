@@ -354,3 +354,21 @@ def test_the_same_run_from_python_raises_model_error(tmp_path):
         with pytest.raises(ModelError, match=r"^step 0 \(t = 0 s\): the observations of cell 18") as info:
             simulate(str(tmp_path / "perfect.toml"))
     assert isinstance(info.value, InputError)
+
+
+def test_sigterm_stops_an_export_with_130_and_leaves_no_partial_file(tmp_path):
+    """SIGTERM, as Ctrl-C, gives exit 130 and one line, and the export's temporary file goes
+    (it was left behind: a 3 MB hidden .partial, exit 143)."""
+    rec = tmp_path / "day.mcap"
+    assert _cli("run", "sbss-paper", "--duration", "86400", "-o", str(rec), "-q", cwd=tmp_path).returncode == 0
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    proc = subprocess.Popen([sys.executable, "-m", "cli.main", "export-foxglove", str(rec), "scene.mcap"],
+                            cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 120
+    while time.time() < deadline and not any(p.name.endswith(".partial") for p in tmp_path.iterdir()):
+        time.sleep(0.05)
+    proc.send_signal(signal.SIGTERM)
+    _, stderr = proc.communicate(timeout=120)
+    assert proc.returncode == 130, stderr
+    assert stderr.strip() == "ssa-sim: interrupted"
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["day.mcap"]
