@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Rebuild docs/gallery/: the SBSS figures of Wang (2011, 5.4.4) from a fresh sbss-paper run.
 
-    python3 docs/make_gallery.py                 # runs sbss-paper (2 sidereal days, 60 s steps; ~15 s)
+    python3 docs/make_gallery.py                 # runs sbss-paper (2 sidereal days, 10 s steps; ~30 s)
     python3 docs/make_gallery.py --recording R   # draw from an existing recording instead
 
 Writes PNGs at 100 dpi and ``docs/gallery/README.md`` (links, captions, and facts

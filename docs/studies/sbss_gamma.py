@@ -1,4 +1,4 @@
-"""Rebuild the gamma sweep of sbss-paper in docs/studies/ (see docs/studies/sbss-gamma.md).
+"""Rebuild the gamma sweep of sbss-paper in docs/studies/ (see docs/studies/README.md).
 
     python3 docs/studies/sbss_gamma.py [--runs 24] [--workers 2 | --dask-local 2] [--seed 1]
 
@@ -12,7 +12,7 @@ Runs ``sbss-paper`` as it was then (2 sidereal days at 60 s steps, no completion
 - ``sbss_gamma.png``: errors and observations against gamma; ``sbss_gamma_objects.png``:
   time to first correct decision per object and the GEO success fraction (Wilson 95 %
   interval); ``sbss_gamma_J.png``: mean J(t) per gamma;
-- ``sbss_gamma_table.md``: the markdown tables quoted in sbss-gamma.md.
+- ``sbss_gamma_table.md``: the markdown tables quoted in docs/studies/README.md.
 """
 
 from __future__ import annotations
