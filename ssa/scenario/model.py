@@ -294,6 +294,11 @@ class Scenario(ScenarioModel):
         for p, pop in enumerate(self.populations):
             if pop.count and (pop.a_km[1] * (1.0 + pop.e[1]) > r_max or pop.a_km[0] * (1.0 - pop.e[1]) < r_min):
                 out.append(f"populations[{p}]: some orbits may leave the grid ({r_min:.10g}..{r_max:.10g} km)")
+        if self.decision.policy == "fixed-sample":
+            for key in ("completion_entropy", "j_scope"):
+                if getattr(self.decision, key) is not None:
+                    out.append(f"decision.{key}: set, but decision.policy is 'fixed-sample' (it acts on the "
+                               "sequential rule only): no effect")
         out.extend(self._tracking_warnings())
         out.extend(self._catalog_warnings)
         for i, objs in enumerate(self._catalog_objects):

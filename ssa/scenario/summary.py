@@ -23,8 +23,7 @@ def describe(scenario) -> str:
         f"objects:  {objects}",
         f"steps:    {sim.n_steps} x {sim.step_s:g} s (duration {sim.duration:.10g} s = "
         f"{sim.duration / SIDEREAL_DAY:.4g} sidereal days, epoch {sim.epoch} UTC)",
-        f"policy:   {scenario.decision.policy}, gamma {scenario.decision.gamma:g}, "
-        f"belief transition {scenario.belief.transition}",
+        f"policy:   {_policy_text(scenario.decision)}, belief transition {scenario.belief.transition}",
     ]
     tr = scenario.tracking_config
     if tr.enabled or tr.looks_per_step is not None:
@@ -47,3 +46,16 @@ def describe(scenario) -> str:
 
         lines.append("overrides: " + ", ".join(f"{k}={as_toml(v)}" for k, v in scenario.overrides.items()))
     return "\n".join(lines)
+
+
+def _policy_text(d) -> str:
+    """'sequential, gamma 0.05[, completion entropy 0.02 nats][, J over the field of regard]' or
+    'fixed-sample, 3 samples a cell, gamma 0.05'."""
+    if d.policy == "fixed-sample":
+        return f"fixed-sample, {d.samples} sample{'s' if d.samples != 1 else ''} a cell, gamma {d.gamma:g}"
+    out = f"sequential, gamma {d.gamma:g}"
+    if d.completion_entropy is not None:
+        out += f", completion entropy {d.completion_entropy:g} nats"
+    if d.j_scope is not None:
+        out += f", J over the {'domain' if d.j_scope == 'domain' else 'field of regard'}"
+    return out

@@ -744,3 +744,19 @@ def test_a_sensor_changing_kind_is_judged_by_what_the_file_wrote():
     assert paths == sorted(f"sensors[0].{k}" for k in ("a_km", "e", "omega_deg", "M_deg")), paths
     s = scenario_with(load_scenario("sbss-paper"), {"sensors[2].kind": "space", "sensors[2].a_km": 8000.0})
     assert s.sensors[2].kind == "space" and s.sensors[2].a_km == 8000.0 and s.sensors[2].name == "V3-ground"
+
+
+def test_sequential_only_settings_under_fixed_sample_are_warned_of_and_described():
+    """completion_entropy and j_scope act on the sequential rule only: under fixed-sample
+    they change nothing, and the user hears so; describe shows the samples a cell."""
+    from ssa.scenario import describe
+
+    s, said = _warned({"decision.policy": "fixed-sample", "decision.samples": 3}, base="sbss-paper")
+    assert len(said) == 1 and ("decision.completion_entropy: set, but decision.policy is 'fixed-sample' (it acts "
+                               "on the sequential rule only): no effect") in said[0]
+    assert "policy:   fixed-sample, 3 samples a cell, gamma 0.05," in describe(s)
+    _, said = _warned({"decision.policy": "fixed-sample", "decision.j_scope": "field-of-regard"}, base="geo-belt")
+    assert len(said) == 1 and said[0].endswith("decision.j_scope: set, but decision.policy is 'fixed-sample' (it "
+                                               "acts on the sequential rule only): no effect")
+    s, said = _warned({}, base="sbss-paper")
+    assert not said and "policy:   sequential, gamma 0.05, completion entropy 0.02 nats," in describe(s)
