@@ -64,7 +64,9 @@ def register(sub: argparse._SubParsersAction) -> None:
     p.add_argument("--plot-x", metavar="PATH", help="swept parameter on the plot's x axis (default: the first sweep)")
     p.add_argument("--metric", action="append", default=None, metavar="NAME",
                    help=f"metric to print and plot (repeatable; default {', '.join(DEFAULT_METRICS)})")
-    p.add_argument("--ci", choices=("t", "bootstrap"), default="t", help="95%% interval of the mean (default t)")
+    p.add_argument("--ci", choices=("t", "bootstrap"), default="t", help="95%% interval of the mean: t (default), each metric's by its kind (Student t; Poisson for "
+                   "counts of errors, Wilson for 0/1 outcomes, clipped t for shares and numbers of objects: "
+                   "docs/montecarlo.md); bootstrap, the percentile bootstrap for every metric")
     add_set(p)  # applied before the sweeps, to every point
     p.add_argument("--record-dir", metavar="DIR", help="write every run's MCAP recording into DIR")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress bar")
@@ -236,7 +238,7 @@ def run(args) -> int:
         res.series.write(outputs["--series"], overwrite=True)
     if outputs["--plot"] is not None:
         plot_metric(agg, metrics, plot_x, outputs["--plot"], title=f"{plan.scenario_name}",
-                    level_label="95 % interval" + (" (bootstrap)" if args.ci == "bootstrap" else " (t)"),
+                    level_label="95 % interval" + (" (bootstrap)" if args.ci == "bootstrap" else " (by metric kind)"),
                     overwrite=True)
     for flag, path in outputs.items():
         if path is not None:

@@ -49,9 +49,12 @@ class StudyInterrupted(KeyboardInterrupt):
 
 
 #: per-run counts of events, often 0 (their intervals never go below 0; see :func:`metric_kind`).
-#: Steps, objects, observations and decisions are counts too, but fixed or far from 0: "continuous".
-COUNT_METRICS = frozenset({"missed", "false", "misclassified", "errors", "objects_viewed", "objects_correct",
-                           "objects_final_correct", "geo_final_correct", "objects_tracked"})
+#: Steps, observations and decisions are counts too, but fixed or far from 0: "continuous".
+COUNT_METRICS = frozenset({"missed", "false", "misclassified", "errors"})
+#: per-run numbers of objects (bounded by the objects there are, often the same in every run):
+#: not Poisson counts (a Poisson interval of a 3 in every run reached past 4 objects); "nonnegative"
+OBJECT_COUNT_METRICS = frozenset({"objects_viewed", "objects_correct", "objects_final_correct", "geo_final_correct",
+                                  "objects_tracked"})
 #: per-run shares of time in [0, 1] (custody of the objects after their first track)
 FRACTION_METRICS = frozenset({"custody_mean", "custody_min"})
 #: per-sensor (``s<id>_<m>``) counts of events, and per-object (``o<id>_<m>``) 0/1 outcomes
@@ -61,12 +64,14 @@ OBJECT_PROPORTION_METRICS = frozenset({"final_correct", "final_wrong"})
 
 def metric_kind(name: str) -> str:
     """"count", "proportion" (a 0/1 outcome per run), "fraction" (a share in [0, 1] per
-    run) or "continuous": what the per-run metric ``name`` is, for the interval of its
+    run), "nonnegative" (a number of objects per run) or "continuous": what the per-run metric ``name`` is, for the interval of its
     mean (:func:`ssa.study.table.interval`)."""
     if name in COUNT_METRICS:
         return "count"
     if name in FRACTION_METRICS:
         return "fraction"
+    if name in OBJECT_COUNT_METRICS:
+        return "nonnegative"
     if name == "geo_all_final_correct":
         return "proportion"
     prefix, _, rest = name.partition("_")

@@ -206,7 +206,7 @@ LEVEL = 0.95
 OK, FAILED, NOT_RUN = "ok", "failed", "not run"
 #: what a metric is, for its interval: a count per run (non-negative integers), a 0/1
 #: outcome per run (its mean is a proportion of runs), or any other number
-KINDS = ("count", "proportion", "fraction", "continuous")
+KINDS = ("count", "proportion", "fraction", "nonnegative", "continuous")
 
 
 def _finite_or_trivial(values) -> tuple[np.ndarray, tuple | None]:
@@ -320,11 +320,24 @@ def fraction_interval(values: np.ndarray, level: float = LEVEL) -> tuple[float, 
     return mean, sd, max(lo, 0.0), min(hi, 1.0), n
 
 
+def nonnegative_interval(values: np.ndarray, level: float = LEVEL) -> tuple[float, float, float, float, int]:
+    """(mean, std, low, high, n) like :func:`t_interval`, for values >= 0 that are not rare
+    events (a number of objects per run, bounded and often the same in every run): the
+    Student-t interval clipped at 0 (constant values: a zero-width interval)."""
+    v, early = _finite_or_trivial(values)
+    if early is not None:
+        return early
+    if np.any(v < 0):
+        raise ValueError(f"values must be >= 0; got {float(v[v < 0][0])!r}")
+    mean, sd, lo, hi, n = t_interval(v, level)
+    return mean, sd, max(lo, 0.0), hi, n
+
+
 def interval(values: np.ndarray, kind: str = "continuous", level: float = LEVEL, *, method: str = "t",
              resamples: int = 2000, rng: np.random.Generator | None = None) -> tuple[float, float, float, float, int]:
     """(mean, std, low, high, n) of the finite values, by ``method``: "t" gives the
     interval of the ``kind`` (:func:`count_interval`, :func:`proportion_interval`,
-    :func:`fraction_interval` or :func:`t_interval`); "bootstrap" gives
+    :func:`fraction_interval`, :func:`nonnegative_interval` or :func:`t_interval`); "bootstrap" gives
     :func:`bootstrap_interval` for every kind."""
     if kind not in KINDS:
         raise ValueError(f"kind must be one of {', '.join(KINDS)}; got {kind!r}")
@@ -339,6 +352,8 @@ def interval(values: np.ndarray, kind: str = "continuous", level: float = LEVEL,
         return proportion_interval(values, level)
     if kind == "fraction":
         return fraction_interval(values, level)
+    if kind == "nonnegative":
+        return nonnegative_interval(values, level)
     return t_interval(values, level)
 
 

@@ -246,13 +246,29 @@ def test_aggregate_with_kinds_and_not_run_rows():
 
 
 def test_metric_kinds_of_the_per_run_table():
-    assert [metric_kind(m) for m in ("missed", "errors", "s3_false", "objects_final_correct")] == ["count"] * 4
+    assert [metric_kind(m) for m in ("missed", "errors", "s3_false", "s1_misclassified")] == ["count"] * 4
     assert [metric_kind(m) for m in ("geo_all_final_correct", "o12_final_correct", "o1_final_wrong")] == \
         ["proportion"] * 3
     assert [metric_kind(m) for m in ("J_mean", "steps", "observations", "s3_J", "o1_first_view_s", "track_looks",
                                      "error_median_km")] == ["continuous"] * 7
     assert [metric_kind(m) for m in ("custody_mean", "custody_min")] == ["fraction"] * 2
-    assert metric_kind("objects_tracked") == "count"
+    assert [metric_kind(m) for m in ("objects_viewed", "objects_correct", "objects_final_correct",
+                                     "geo_final_correct", "objects_tracked")] == ["nonnegative"] * 5
+
+
+def test_a_number_of_objects_gets_a_t_interval_clipped_at_0_not_a_poisson_one():
+    """3 objects viewed in every one of 20 runs is 3 [3, 3] (the Poisson interval said
+    [2.29, 3.86], and for 4 objects in 4 runs reached past 6); a spread is the t interval,
+    never below 0."""
+    from scipy.stats import t as student_t
+
+    assert interval(np.full(20, 3.0), "nonnegative") == (3.0, 0.0, 3.0, 3.0, 20)
+    assert interval(np.full(20, 3.0), "count")[3] > 3.5  # what it was given before
+    v = np.array([0.0, 1.0])
+    mean, sd, lo, hi, n = interval(v, "nonnegative")
+    assert (mean, lo, n) == (0.5, 0.0, 2) and hi == pytest.approx(0.5 + student_t.ppf(0.975, 1) * sd / np.sqrt(2))
+    with pytest.raises(ValueError, match="values must be >= 0; got -1.0"):
+        interval(np.array([1.0, -1.0]), "nonnegative")
 
 
 def test_a_fraction_interval_is_the_t_interval_inside_0_1():
