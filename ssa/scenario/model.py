@@ -380,17 +380,28 @@ def overridden(scenario: Scenario, overrides: Mapping[str, Any]) -> tuple[Scenar
     """The re-validated copy of :func:`scenario_with`, without warnings, and the overrides as
     shown in messages (``a.b=1, c="x"``)."""
     data = scenario.model_dump(exclude_none=True)
-    for path in overrides:  # a sensor changing kind keeps what was written, not its old kind's defaults
-        parts = parse_path(path)
-        if (len(parts) == 3 and parts[0] == "sensors" and parts[2] == "kind" and isinstance(parts[1], int)
-                and parts[1] < len(scenario.sensors)):
-            data["sensors"][parts[1]] = scenario.sensors[parts[1]].model_dump(exclude_none=True, exclude_unset=True)
+    for path in overrides:
+        _sensor_defaults(scenario, data, parse_path(path))
     applied = apply_overrides(data, overrides)
     shown = ", ".join(f"{k}={as_toml(v)}" for k, v in applied.items())
     out = validate_data(data, scenario.source, context=f" after override {shown}")
     out._source_text = scenario.source_text
     out._overrides = {**scenario.overrides, **applied}
     return out, shown
+
+
+def _sensor_defaults(scenario: Scenario, data: dict, parts: list) -> None:
+    """What an override of a sensor starts from, in ``data`` (the dumped scenario): a sensor
+    changing kind keeps what its file wrote, not its old kind's filled-in defaults; a key of a
+    communication region the sensor does not give starts from the region it stands for, the
+    field of regard (so ``communication.range_km`` alone changes the range only)."""
+    if len(parts) < 3 or parts[0] != "sensors" or not isinstance(parts[1], int) or parts[1] >= len(scenario.sensors):
+        return
+    sensor, item = scenario.sensors[parts[1]], data["sensors"][parts[1]]
+    if len(parts) == 3 and parts[2] == "kind":
+        data["sensors"][parts[1]] = sensor.model_dump(exclude_none=True, exclude_unset=True)
+    elif len(parts) == 4 and parts[2] == "communication" and "communication" not in item and "field_of_regard" in item:
+        item["communication"] = dict(item["field_of_regard"])
 
 
 def scenario_with(scenario: Scenario, overrides: Mapping[str, Any]) -> Scenario:

@@ -760,3 +760,17 @@ def test_sequential_only_settings_under_fixed_sample_are_warned_of_and_described
                                                "acts on the sequential rule only): no effect")
     s, said = _warned({}, base="sbss-paper")
     assert not said and "policy:   sequential, gamma 0.05, completion entropy 0.02 nats," in describe(s)
+
+
+def test_a_communication_key_alone_changes_the_region_the_sensor_has():
+    """V1 of sbss-paper gives no communication table: its region is its field of regard
+    (19,525 km, 180 deg). An override of communication.range_km changes the range of that
+    region (it was refused: 'half_angle_deg: missing required field'), so a sweep of the
+    communication range works as a user writes it; a whole table replaces the region."""
+    base = load_scenario("sbss-paper")
+    assert base.sensors[0].communication is None
+    s = scenario_with(base, {"sensors[0].communication.range_km": 45000.0})
+    c, f = s.sensors[0].communication, s.sensors[0].field_of_regard
+    assert (c.range_km, c.half_angle_deg) == (45000.0, f.half_angle_deg) and f.range_km == 19525.0
+    with pytest.raises(ScenarioError, match="half_angle_deg: missing required field"):
+        scenario_with(base, {"sensors[0].communication": {"range_km": 45000.0}})
