@@ -22,11 +22,11 @@ J_FRACTIONS = (0.25, 0.5, 0.75)
 BASE_METRICS = (
     "steps",
     "missed", "false", "misclassified", "errors",
-    "observations", "decided",
+    "observations", "observations_shared", "decided",
     "J_mean", "J_max", *(f"J_mean_at{int(round(100 * f))}" for f in J_FRACTIONS),
     "shared_cells_max",
     "objects", "objects_viewed", "objects_correct", "objects_final_correct",
-    "first_view_mean_s", "first_correct_mean_s",
+    "first_view_mean_s", "first_correct_mean_s", "all_correct_s",
     "geo_objects", "geo_final_correct", "geo_all_final_correct",
 )
 #: per-run metrics of a scenario with tracking on (``tracking.enabled``), after the base ones
@@ -102,7 +102,10 @@ def run_metrics(scenario, world, result) -> dict:
 
     Errors, observations, decided cells and J are at the last step; missed/false/
     misclassified are summed over sensors (each sensor's own map counts). Times are s
-    from the epoch, NaN where it never happened. ``*_final_correct``: the object's final
+    from the epoch, NaN where it never happened; ``all_correct_s`` is when the last object
+    was first decided correctly (NaN: some object never was). ``observations_shared``: the
+    observations a sensor absorbed from linked sensors, over the run and the sensors (the
+    fusion's gain). ``*_final_correct``: the object's final
     cell was observed by at least one sensor and every such sensor ends with the
     correct decision there (``ssa.sim.summary.object_statuses``); ``o<id>_final_wrong``: at
     least one of them ends with a wrong decision there (neither: an observer is undecided).
@@ -114,8 +117,10 @@ def run_metrics(scenario, world, result) -> dict:
     row: dict[str, float] = {"steps": float(T)}
     missed, false, miscls = (_final(m, k) for k in ("missed", "false", "misclassified"))
     obs, decided, J = _final(m, "n_obs_total"), _final(m, "n_decided"), _final(m, "J")
+    shared = (np.asarray(m["n_fused_step"], dtype=float) - np.asarray(m["n_obs_step"], dtype=float)).sum()
     row.update(missed=missed.sum(), false=false.sum(), misclassified=miscls.sum(),
-               errors=missed.sum() + false.sum() + miscls.sum(), observations=obs.sum(), decided=decided.sum(),
+               errors=missed.sum() + false.sum() + miscls.sum(), observations=obs.sum(),
+               observations_shared=shared, decided=decided.sum(),
                J_mean=J.mean() if len(J) else math.nan, J_max=J.max() if len(J) else math.nan)
     for f in J_FRACTIONS:
         k = int(round(f * (T - 1))) if T else -1
@@ -133,6 +138,7 @@ def run_metrics(scenario, world, result) -> dict:
                objects_correct=float(np.isfinite(fc).sum()), objects_final_correct=float(final_ok.sum()),
                first_view_mean_s=float(fv[np.isfinite(fv)].mean()) if np.isfinite(fv).any() else math.nan,
                first_correct_mean_s=float(fc[np.isfinite(fc)].mean()) if np.isfinite(fc).any() else math.nan,
+               all_correct_s=float(fc.max()) if len(fc) and np.isfinite(fc).all() else math.nan,
                geo_objects=float(geo.sum()), geo_final_correct=float((final_ok & geo).sum()),
                geo_all_final_correct=float(final_ok[geo].all()) if geo.any() else math.nan)
 

@@ -277,3 +277,45 @@ def test_simulate_names_a_scenario_of_the_wrong_type():
     with pytest.raises(InputError, match=r"^scenario: 42 \(int\); expected a Scenario, a scenario file path, a "
                                          r"built-in name or a World"):
         ssa.simulate(42)
+
+
+
+def test_shared_observations_and_all_correct_time_read_back_from_the_recordings(tmp_path):
+    """observations_shared is what the recording's /ssa/metrics say the sensors absorbed
+    beyond their own looks (n_fused_step - n_obs_step, read with the plain mcap reader);
+    all_correct_s is the last object's first correct time, NaN where some object has none
+    (leo-meo-mix, 1 h: its sensors link, and some objects are never seen that soon)."""
+    import math
+
+    from mcap.reader import make_reader
+    from mcap_protobuf.decoder import DecoderFactory
+
+    scenario = load_scenario("leo-meo-mix").with_overrides(duration_s=3600.0)
+    res = run_plan(plan_study(scenario, 2, ["sensors.count=3,4"], master_seed=5, record_dir=tmp_path), Engine.serial())
+    assert res.n_failed == 0
+    for k, task in enumerate(res.plan.tasks):
+        with open(task.record_path, "rb") as fh:
+            reader = make_reader(fh, decoder_factories=[DecoderFactory()])
+            shared = sum(s.n_fused_step - s.n_obs_step for _, _, _, msg in reader.iter_decoded_messages(
+                topics=["/ssa/metrics"]) for s in msg.sensors)
+        row = {c: res.table[c][k] for c in ("point", "run", "observations_shared", "all_correct_s", "objects",
+                                            "objects_correct", "first_correct_mean_s")}
+        assert (row["point"], row["run"]) == (task.point, task.run)
+        assert row["observations_shared"] == shared
+        if row["objects_correct"] == row["objects"]:
+            assert row["all_correct_s"] >= row["first_correct_mean_s"]
+        else:
+            assert math.isnan(row["all_correct_s"])
+    assert any(res.table["observations_shared"] > 0)
+
+
+def test_all_correct_time_on_sbss_paper_waits_for_v1s_first_look_at_o2():
+    """sbss-paper's objects are all explicit: all_correct_s is the latest o<id>_first_correct_s.
+    O2 is seen only by V1, whose field of regard first takes in O2's cell at 3 h 50 min
+    (the seed's time, 5.4.4): no run can classify every object before 13,800 s."""
+    scenario = load_scenario("sbss-paper").with_overrides(duration_s=6 * 3600.0)
+    res = run_plan(plan_study(scenario, 2, master_seed=5), Engine.serial())
+    firsts = [c for c in res.table.columns if c.startswith("o") and c.endswith("_first_correct_s")]
+    for k in range(len(res.table)):
+        assert res.table["objects_correct"][k] == 4
+        assert res.table["all_correct_s"][k] == max(res.table[c][k] for c in firsts) >= 13800.0
