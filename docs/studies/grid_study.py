@@ -1,4 +1,4 @@
-"""Rebuild the grid study of docs/studies/grid-study-engine.md (seed 5.3.5, Tables 5.1, 5.2).
+"""Rebuild the grid study of docs/studies/README.md, section 2 (seed 5.3.5, Tables 5.1, 5.2).
 
     python3 docs/studies/grid_study.py [--runs 100] [--seed 0] [--chunk 10] [--workers 2]
 
