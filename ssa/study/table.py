@@ -311,26 +311,27 @@ def bootstrap_interval(values: np.ndarray, level: float = LEVEL, *, resamples: i
 def fraction_interval(values: np.ndarray, level: float = LEVEL) -> tuple[float, float, float, float, int]:
     """(mean, std, low, high, n) like :func:`t_interval`, for values that are fractions in
     [0, 1] (a share of time per run): the Student-t interval clipped to [0, 1]."""
-    v, early = _finite_or_trivial(values)
-    if early is not None:
-        return early
-    if np.any((v < 0) | (v > 1)):
-        raise ValueError(f"fractions must lie in [0, 1]; got {float(v[(v < 0) | (v > 1)][0])!r}")
-    mean, sd, lo, hi, n = t_interval(v, level)
-    return mean, sd, max(lo, 0.0), min(hi, 1.0), n
+    return _clipped_t_interval(values, level, 1.0, "fractions must lie in [0, 1]")
 
 
 def nonnegative_interval(values: np.ndarray, level: float = LEVEL) -> tuple[float, float, float, float, int]:
     """(mean, std, low, high, n) like :func:`t_interval`, for values >= 0 that are not rare
     events (a number of objects per run, bounded and often the same in every run): the
     Student-t interval clipped at 0 (constant values: a zero-width interval)."""
+    return _clipped_t_interval(values, level, math.inf, "values must be >= 0")
+
+
+def _clipped_t_interval(values, level: float, high: float, expected: str):
+    """The Student-t interval of values in [0, high], clipped to that range; ValueError
+    (``expected``, the first value outside) for a value outside it."""
     v, early = _finite_or_trivial(values)
     if early is not None:
         return early
-    if np.any(v < 0):
-        raise ValueError(f"values must be >= 0; got {float(v[v < 0][0])!r}")
+    bad = (v < 0) | (v > high)
+    if bad.any():
+        raise ValueError(f"{expected}; got {float(v[bad][0])!r}")
     mean, sd, lo, hi, n = t_interval(v, level)
-    return mean, sd, max(lo, 0.0), hi, n
+    return mean, sd, max(lo, 0.0), min(hi, high), n
 
 
 def interval(values: np.ndarray, kind: str = "continuous", level: float = LEVEL, *, method: str = "t",
