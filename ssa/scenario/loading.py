@@ -11,6 +11,7 @@ from pathlib import Path
 from collections.abc import Mapping
 from typing import Any
 
+from ssa.errors import InputError
 from ssa.scenario._problems import ScenarioError, ScenarioWarning
 from ssa.scenario.limits import MAX_FILE_BYTES, MAX_NESTING, format_bytes
 from ssa.scenario.model import Scenario, overridden, validate_data
@@ -133,6 +134,20 @@ def load_scenario(path_or_name: str | os.PathLike, overrides: Mapping[str, Any] 
     for prefix, message in messages:
         warnings.warn(ScenarioWarning(f"{prefix}: {message}"), stacklevel=level)
     return scenario
+
+
+def as_scenario(scenario, *, also: tuple[type, ...] = (), also_text: str = ""):
+    """``scenario`` itself if a :class:`Scenario` (or one of the ``also`` types), else loaded
+    from a file path or built-in name (:func:`load_scenario`); anything else is an
+    InputError naming ``scenario`` and what is accepted (``also_text`` naming ``also``)."""
+    if isinstance(scenario, (Scenario, *also)):
+        return scenario
+    if isinstance(scenario, (str, os.PathLike)):
+        return load_scenario(scenario)
+    import reprlib
+
+    accepted = "a Scenario, a scenario file path, a built-in name" + (f" or {also_text}" if also_text else "")
+    raise InputError(f"scenario: {reprlib.repr(scenario)} ({type(scenario).__name__}); expected {accepted}")
 
 
 def _read(path_or_name) -> tuple[str, str]:

@@ -4,9 +4,7 @@ CLI, the facade (``ssa.simulate``) and the study engine all take."""
 from __future__ import annotations
 
 import os
-import reprlib
 
-from ssa.errors import InputError
 from ssa.sim.build import build_world
 from ssa.sim.loop import SimulationResult, simulate
 from ssa.sim.summary import summary_dict
@@ -45,11 +43,10 @@ def run_scenario(scenario, *, record=None, progress: bool = False, should_stop=N
     in duration: no per-step maps are kept.
     """
     from ssa.io.writer import Recorder  # here: an unrecorded run never loads the writer
-    from ssa.scenario.model import Scenario
+    from ssa.scenario.loading import as_scenario
 
-    if not isinstance(scenario, (Scenario, World, str, os.PathLike)):
-        raise InputError(f"scenario: {reprlib.repr(scenario)} ({type(scenario).__name__}); expected a Scenario, a scenario file path, a "
-                         "built-in name or a World")
+    if not isinstance(scenario, (str, os.PathLike)):  # the type now; a path is read after the record check
+        scenario = as_scenario(scenario, also=(World,), also_text="a World")
 
     if record is not None and not isinstance(record, Recorder):
         from ssa.io.files import check_output_file
@@ -62,11 +59,7 @@ def run_scenario(scenario, *, record=None, progress: bool = False, should_stop=N
         if record is not None and not isinstance(record, Recorder):
             raise ValueError("record: recording a World needs an open Recorder (a path needs a Scenario)")
         return simulate(scenario, record=record, progress=progress, should_stop=should_stop)
-    if isinstance(scenario, (str, os.PathLike)):
-        from ssa.scenario import load_scenario
-
-        scenario = load_scenario(scenario)
-    world, run = build_world(scenario, command_line=command_line)
+    world, run = build_world(as_scenario(scenario), command_line=command_line)
     if record is None or isinstance(record, Recorder):
         return simulate(world, record=record, progress=progress, should_stop=should_stop)
     return record_world(world, run, record, progress=progress, should_stop=should_stop)

@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import math
 import os
-import reprlib
 import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -111,17 +110,6 @@ class StudyPlan:
         return [s.path for s in self.sweeps]
 
 
-def _load(scenario):
-    from ssa.scenario import Scenario, load_scenario
-
-    if isinstance(scenario, (str, os.PathLike)):
-        return load_scenario(scenario)
-    if not isinstance(scenario, Scenario):
-        raise InputError(f"scenario: {reprlib.repr(scenario)} ({type(scenario).__name__}); expected a Scenario, a scenario file path or "
-                         "a built-in name")
-    return scenario
-
-
 def _record_name(name: str, point: int, run: int, seed: int) -> str:
     return f"{name}_p{point:03d}_r{run:04d}_seed{seed}.mcap"
 
@@ -142,7 +130,9 @@ def plan_study(scenario, runs: int, sweeps: Sequence[Sweep | str] = (), *, maste
     unless ``overwrite``). ``series_points``: keep J(t)
     at that many steps per run for :attr:`StudyResult.series`.
     """
-    scenario = _load(scenario)
+    from ssa.scenario.loading import as_scenario
+
+    scenario = as_scenario(scenario)
     if isinstance(runs, bool) or not isinstance(runs, (int, np.integer)) or runs < 1:
         raise InputError(f"runs must be a positive integer; got {runs!r}")
     runs = int(runs)
