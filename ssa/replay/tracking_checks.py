@@ -27,7 +27,7 @@ def check_values(rec, tracks, meas, steps: np.ndarray) -> None:
     """Raise for what the writer never records in ``tracks`` (``TrackRows``) and ``meas``
     (``MeasurementRows``) of recording ``rec`` (``steps``: the step number of each row
     position), naming the first offending row: a track state that is not finite or beyond
-    :data:`MAX_STATE`, a covariance that is not finite or not positive definite, a track id
+    :data:`MAX_STATE`, a covariance that is not finite, not symmetric or not positive definite, a track id
     twice at one step, an object id the run does not have, a cell outside the grid, a
     status above lost (2); a measurement kind other than search (0) or track (1), a
     non-finite bearing, sensor position or measured range, a sigma that is not > 0 (a range
@@ -41,6 +41,10 @@ def check_values(rec, tracks, meas, steps: np.ndarray) -> None:
                lambda i: f"track {t.track_ids[i]}: {t.state[i].tolist()}")
         _first(rec, T, ~np.isfinite(t.covariance).all(axis=(1, 2)), t, steps, "a covariance that is not finite",
                lambda i: f"track {t.track_ids[i]}")
+        skew = np.abs(t.covariance - np.swapaxes(t.covariance, 1, 2)).max(axis=(1, 2))
+        scale = np.abs(t.covariance).max(axis=(1, 2))
+        _first(rec, T, skew > 1e-9 * scale, t, steps, "a covariance that is not symmetric (the filter writes P = P^T)",
+               lambda i: f"track {t.track_ids[i]}, largest |P - P^T| {float(skew[i])!r}")
         _first(rec, T, t.status > LOST, t, steps, "a status above 2 (lost)", lambda i: int(t.status[i]))
         _first(rec, T, (t.cells < -1) | (t.cells >= N), t, steps, f"a cell outside the grid (0..{N - 1}, -1 none)",
                lambda i: int(t.cells[i]))

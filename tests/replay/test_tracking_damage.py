@@ -37,6 +37,12 @@ def _neg(a):
     return -a
 
 
+def _skew(a):
+    """P[0, 1] of the first track up by 1 km^2, P[1, 0] left: no longer symmetric (a trial's edit)."""
+    a[1] += 1.0
+    return a
+
+
 def _huge(a):
     a[:] = 1e300
     return a
@@ -48,6 +54,8 @@ CASES = {
     "nan state": (lambda m: [_f8(s, "state", _nan) for s in m.sensors if s.track_ids], None, "not finite"),
     "covariance not positive definite": (lambda m: [_f8(s, "covariance", _neg) for s in m.sensors if s.track_ids],
                                          None, "not positive definite"),
+    "covariance not symmetric": (lambda m: [_f8(s, "covariance", _skew) for s in m.sensors if s.track_ids], None,
+                                 "a covariance that is not symmetric"),
     "state beyond any orbit": (lambda m: [_f8(s, "state", _huge) for s in m.sensors if s.track_ids], None,
                                "a state that is not finite or beyond 1e+09"),
     "a track id twice": (lambda m: [_i4(s, "track_ids", 7) for s in m.sensors if len(s.track_ids) >= 8], None,
