@@ -55,7 +55,7 @@ COUNT_METRICS = frozenset({"missed", "false", "misclassified", "errors"})
 OBJECT_COUNT_METRICS = frozenset({"objects_viewed", "objects_correct", "objects_final_correct", "geo_final_correct",
                                   "objects_tracked"})
 #: per-run shares of time in [0, 1] (custody of the objects after their first track)
-FRACTION_METRICS = frozenset({"custody_mean", "custody_min"})
+FRACTION_METRICS = frozenset({"custody_mean", "custody_min", "custody_off_geo_mean", "custody_off_geo_min"})
 #: per-sensor (``s<id>_<m>``) counts of events, and per-object (``o<id>_<m>``) 0/1 outcomes
 SENSOR_COUNT_METRICS = frozenset({"missed", "false", "misclassified"})
 OBJECT_PROPORTION_METRICS = frozenset({"final_correct", "final_wrong"})

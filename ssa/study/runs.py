@@ -31,7 +31,7 @@ BASE_METRICS = (
 )
 #: per-run metrics of a scenario with tracking on (``tracking.enabled``), after the base ones
 TRACKING_METRICS = ("search_looks", "track_looks", "objects_tracked", "custody_mean", "custody_min",
-                    "error_median_km")
+                    "custody_off_geo_mean", "custody_off_geo_min", "error_median_km")
 SENSOR_METRICS = ("missed", "false", "misclassified", "observations", "decided", "J")
 OBJECT_METRICS = ("first_view_s", "first_correct_s", "final_correct", "final_wrong")
 #: columns of the long-format J(t) table, after the run key
@@ -144,7 +144,7 @@ def run_metrics(scenario, world, result) -> dict:
 
     tracking = result.extra.get("tracking")
     if tracking is not None:
-        row.update(_tracking_metrics(tracking))
+        row.update(_tracking_metrics(tracking, geo))
     for i, sid in enumerate(result.sensor_ids):
         row.update({f"s{sid}_missed": missed[i], f"s{sid}_false": false[i], f"s{sid}_misclassified": miscls[i],
                     f"s{sid}_observations": obs[i], f"s{sid}_decided": decided[i], f"s{sid}_J": J[i]})
@@ -156,19 +156,24 @@ def run_metrics(scenario, world, result) -> dict:
     return {k: float(v) for k, v in row.items()}
 
 
-def _tracking_metrics(tracking: dict) -> dict:
+def _tracking_metrics(tracking: dict, geo: np.ndarray) -> dict:
     """Looks over the run, summed over sensors; objects with a first track; their custody (steps
-    in custody / steps from the first track on) mean and minimum; the median position error
-    of the confirmed track-steps [km] (``ssa.sim.tracking_totals``; NaN: not defined)."""
+    in custody / steps from the first track on) mean and minimum, over every tracked object
+    and over the tracked objects off GEO (``geo`` (No,) bool, ``is_geo``: the tracking
+    study's figure); the median position error of the confirmed track-steps [km]
+    (``ssa.sim.tracking_totals``; NaN: not defined)."""
     since = np.asarray(tracking["steps_since_first_track"], dtype=float)
     tracked = since > 0
-    custody = np.asarray(tracking["custody_steps"], dtype=float)[tracked] / since[tracked]
+    share = np.asarray(tracking["custody_steps"], dtype=float) / np.maximum(since, 1.0)
+    custody, off_geo = share[tracked], share[tracked & ~geo]
     median = tracking["error_median_km"]
     return {"search_looks": float(np.sum(tracking["search_looks"])),
             "track_looks": float(np.sum(tracking["track_looks"])),
             "objects_tracked": float(tracked.sum()),
             "custody_mean": float(custody.mean()) if len(custody) else math.nan,
             "custody_min": float(custody.min()) if len(custody) else math.nan,
+            "custody_off_geo_mean": float(off_geo.mean()) if len(off_geo) else math.nan,
+            "custody_off_geo_min": float(off_geo.min()) if len(off_geo) else math.nan,
             "error_median_km": math.nan if median is None else float(median)}
 
 

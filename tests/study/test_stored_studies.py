@@ -9,6 +9,7 @@ import importlib.util
 from pathlib import Path
 
 import numpy as np
+import pytest
 
 from ssa.study import Engine, Table, run_study
 
@@ -41,3 +42,28 @@ def test_rerunning_two_seeds_of_the_gamma_study_gives_its_stored_rows():
         old = stored.select(match).rows()[0]
         for name in OUTCOMES:
             assert np.isclose(row[name], old[name], rtol=1e-12, equal_nan=True), (name, row[name], old[name])
+
+
+def test_off_geo_custody_columns_reproduce_the_tracking_studys_custody():
+    """custody_off_geo_mean / _min of a montecarlo row are the tracking study's custody of the
+    off-GEO objects (docs/studies/tracking/runs.csv, computed by the study's own measure,
+    from the step records): its first seed, tracking on the identity map, a day."""
+    import csv
+    import warnings
+
+    from ssa.scenario import load_scenario
+    from ssa.sim.build import build_world
+    from ssa.sim.loop import simulate
+    from ssa.study.runs import run_metrics
+
+    runs = Path(__file__).resolve().parents[2] / "docs" / "studies" / "tracking" / "runs.csv"
+    row = next(r for r in csv.DictReader(runs.open()) if (r["scenario"], r["config"]) == ("leo-meo-mix",
+                                                                                       "tracking/unlimited"))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        s = load_scenario("leo-meo-mix", {"tracking.enabled": True, "simulation.seed": int(row["seed"])})
+    world, _ = build_world(s)
+    m = run_metrics(s, world, simulate(world))
+    assert m["custody_off_geo_mean"] == pytest.approx(float(row["custody_mean"]), rel=1e-12)
+    assert m["custody_off_geo_min"] == pytest.approx(float(row["custody_min"]), rel=1e-12)
+    assert m["custody_mean"] > m["custody_off_geo_mean"]  # on this seed the GEO objects raise the mean over all
