@@ -326,9 +326,14 @@ def tracks_figure(rec, sensor_id=None, *, track_ids=None, n_tracks: int = 6, ax=
                        "confirmed_s": float(conf[0]) if conf.size else None})
     if not panels:
         raise ValueError(f"sensor: no confirmed track with an object of sensors {sids} in {rec.path}" if sids else
-                         f"{rec.path}: no confirmed track with an object: no track errors to draw")
+                         f"{rec.path}: no confirmed track with an object: no track errors to draw{_NO_TRACK_HINT}")
     return draw_track_errors(panels, title=f"{_name(rec)}track position error with 3\u03c3 bounds "
                              "(inertial x, y)", ax=ax)
+
+
+#: what to do about a recording without a confirmed track (a track confirms after ``confirm_hits`` hits)
+_NO_TRACK_HINT = (" (a track is confirmed after tracking.confirm_hits associated measurements: record a longer run; "
+                  "`ssa-sim replay FILE` counts the tracks at the end)")
 
 
 def nees_figure(rec, sensor_id=None, *, ax=None) -> Figure:
@@ -339,7 +344,7 @@ def nees_figure(rec, sensor_id=None, *, ax=None) -> Figure:
     ne = nees(rec)
     mean, n, band = ne.mean_confirmed, ne.n_confirmed, ne.band
     if not n.any():
-        raise ValueError(f"{rec.path}: no confirmed track with an object: no NEES to draw")
+        raise ValueError(f"{rec.path}: no confirmed track with an object: no NEES to draw{_NO_TRACK_HINT}")
     if sensor_id is not None:
         sids = _sensor_filter(rec, sensor_id)
         r = ne.rows
