@@ -95,8 +95,8 @@ def tracking_lines(search_looks: int, track_looks: int, *, budget: str | None = 
     """The search-and-track lines of ``ssa-sim run`` and ``ssa-sim replay``: the looks (and
     the budget, when known), then, given ``tracks``, one line from its keys ``live`` (tracks
     at the end), ``sensors``, ``tracked`` (objects ever tracked), ``objects``,
-    ``in_custody`` (at the end), ``custody`` (mean fraction after the first track, or None)
-    and ``error_km`` (median position error over the confirmed track-steps [km], or None)."""
+    ``in_custody`` (at the end), ``custody`` (mean fraction after the first track, or None),
+    ``custody_off_geo`` (the same over the tracked objects off GEO, or None) and ``error_km`` (median position error over the confirmed track-steps [km], or None)."""
     out = [f"looks: {search_looks} search, {track_looks} track" + (f"; budget {budget}" if budget else "")]
     if tracks is not None:
         t = tracks
@@ -104,6 +104,7 @@ def tracking_lines(search_looks: int, track_looks: int, *, budget: str | None = 
                    f"{t['tracked']}/{t['objects']}; in custody (within 3 sigma of a track) at the end: "
                    f"{t['in_custody']}; mean custody after the first track: "
                    + (f"{100 * t['custody']:.0f}%" if t["custody"] is not None else "-")
+                   + (f" (off GEO: {100 * t['custody_off_geo']:.0f}%)" if t.get("custody_off_geo") is not None else "")
                    + (f"; confirmed-track position error, median over track-steps: {t['error_km']:.2f} km"
                       if t["error_km"] is not None else ""))
     return out

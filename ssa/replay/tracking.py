@@ -469,6 +469,8 @@ def summary_lines(rec) -> list[str]:
     tracks = {"live": live, "sensors": len(data.sensor_ids), "tracked": int(tracked.sum()),
               "objects": len(data.object_ids), "in_custody": int(data.custody[-1].sum()),
               "custody": float(np.mean(cust.fraction[tracked])) if tracked.any() else None,
+              "custody_off_geo": float(np.mean(cust.fraction[tracked & ~cust.geo])) if (tracked & ~cust.geo).any()
+              else None,
               "error_km": float(np.median(err.error_km[conf])) if conf.any() else None}
     return tracking_lines(int(data.search_looks.sum()), int(data.track_looks.sum()), budget=_budget(rec),
                           tracks=tracks)

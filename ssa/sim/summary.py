@@ -123,9 +123,12 @@ def _tracking_lines(world, result) -> list[str]:
     if world.tracking.enabled:
         since = tr["steps_since_first_track"]
         tracked = since > 0
+        share = tr["custody_steps"] / np.maximum(since, 1)
+        off = tracked & ~np.array([s.geo for s in object_statuses(world, result)], dtype=bool)
         tracks = {"live": int(tr["n_tracks"][-1].sum()), "sensors": len(world.sensors), "tracked": int(tracked.sum()),
                   "objects": len(world.object_ids), "in_custody": int(tr["in_custody"][-1]),
-                  "custody": float((tr["custody_steps"][tracked] / since[tracked]).mean()) if tracked.any() else None,
+                  "custody": float(share[tracked].mean()) if tracked.any() else None,
+                  "custody_off_geo": float(share[off].mean()) if off.any() else None,
                   "error_km": tr["error_median_km"]}
     return ["", *tracking_lines(int(tr["search_looks"].sum()), int(tr["track_looks"].sum()), budget=limit,
                                 tracks=tracks)]

@@ -260,6 +260,10 @@ def test_replay_summary_lines_give_the_run_summary_figures(tmp_path, budget):
         got = trk.summary_lines(r)
     assert got == want
     assert "objects ever tracked: " in got[1] and "mean custody after the first track: " in got[1]
+    with open_recording(tmp_path / "t.mcap") as r:  # the off-GEO figure is the custody timeline's, off GEO
+        cu = trk.custody_timeline(r)
+    off = np.isfinite(cu.fraction) & ~cu.geo
+    assert off.any() and f"(off GEO: {100 * np.mean(cu.fraction[off]):.0f}%)" in got[1]
     # the pooled median of the confirmed track-steps' errors, not a median of per-step RMSEs
     with open_recording(tmp_path / "t.mcap") as r:
         err = trk.track_errors(r)
