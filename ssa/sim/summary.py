@@ -7,6 +7,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ssa.core.outcomes import GeoOutcome, is_geo
+from ssa.sim.tracking_totals import custody_shares
 from ssa.io.text import SENSOR_COLUMNS, SENSOR_LEGEND, budget_text, format_table, tracking_lines
 from ssa.core.labels import LABEL_NAMES
 
@@ -105,15 +106,16 @@ def format_summary(world, result) -> str:
         if undecided:  # with a transition model the map keeps reopening cells: undecided is not wrong
             lines.append(f"objects with no wrong decision at their final cell but some observer still undecided "
                          f"there: {undecided}/{len(statuses)}")
-    lines += _tracking_lines(world, result)
+    lines += _tracking_lines(world, result, np.array([s.geo for s in statuses], dtype=bool))
     if int(result.shared_cells.max(initial=0)):
         lines.append(f"cells shared by several objects: up to {int(result.shared_cells.max())} at a step "
                      f"({int((result.shared_cells > 0).sum())} steps); the lowest object id sets the cell's state")
     return "\n".join(lines)
 
 
-def _tracking_lines(world, result) -> list[str]:
-    """Search and track, when it ran: looks, tracks, custody, position error."""
+def _tracking_lines(world, result, geo: np.ndarray) -> list[str]:
+    """Search and track, when it ran: looks, tracks, custody (over the tracked objects, and
+    over those off GEO: ``geo`` (No,) bool), position error."""
     tr = result.extra.get("tracking")
     if tr is None or not result.n_steps:
         return []
@@ -121,10 +123,8 @@ def _tracking_lines(world, result) -> list[str]:
     limit = budget_text(None if np.all(budget < 0) else int(budget.max()), world.tracking.allocation)
     tracks = None
     if world.tracking.enabled:
-        since = tr["steps_since_first_track"]
-        tracked = since > 0
-        share = tr["custody_steps"] / np.maximum(since, 1)
-        off = tracked & ~np.array([s.geo for s in object_statuses(world, result)], dtype=bool)
+        share, tracked = custody_shares(tr)
+        off = tracked & ~geo
         tracks = {"live": int(tr["n_tracks"][-1].sum()), "sensors": len(world.sensors), "tracked": int(tracked.sum()),
                   "objects": len(world.object_ids), "in_custody": int(tr["in_custody"][-1]),
                   "custody": float(share[tracked].mean()) if tracked.any() else None,

@@ -11,6 +11,14 @@ from ssa.track.records import TrackingStep
 from ssa.track.tracks import CONFIRMED, LOST
 
 
+def custody_shares(totals: dict) -> tuple[np.ndarray, np.ndarray]:
+    """Per object (No,) of a run's tracking totals (``SimulationResult.extra["tracking"]``): the
+    share of the steps from its first track on in which it was in custody (0 without a first
+    track), and whether it had a first track (bool)."""
+    since = np.asarray(totals["steps_since_first_track"], dtype=float)
+    return np.asarray(totals["custody_steps"], dtype=float) / np.maximum(since, 1.0), since > 0
+
+
 class TrackingTotals:
     """Per-step tracking series (T, S) and per-object custody counts of one run, for
     ``SimulationResult.extra`` (flat in memory per object)."""

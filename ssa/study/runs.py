@@ -162,9 +162,9 @@ def _tracking_metrics(tracking: dict, geo: np.ndarray) -> dict:
     and over the tracked objects off GEO (``geo`` (No,) bool, ``is_geo``: the tracking
     study's figure); the median position error of the confirmed track-steps [km]
     (``ssa.sim.tracking_totals``; NaN: not defined)."""
-    since = np.asarray(tracking["steps_since_first_track"], dtype=float)
-    tracked = since > 0
-    share = np.asarray(tracking["custody_steps"], dtype=float) / np.maximum(since, 1.0)
+    from ssa.sim.tracking_totals import custody_shares
+
+    share, tracked = custody_shares(tracking)
     custody, off_geo = share[tracked], share[tracked & ~geo]
     median = tracking["error_median_km"]
     return {"search_looks": float(np.sum(tracking["search_looks"])),

@@ -247,14 +247,15 @@ def test_replay_summary_lines_give_the_run_summary_figures(tmp_path, budget):
     from ssa.scenario import load_scenario, scenario_with
     from ssa.sim.build import build_world
     from ssa.sim.run import record_world
-    from ssa.sim.summary import _tracking_lines
+    from ssa.sim.summary import _tracking_lines, object_statuses
 
     over = {"tracking.enabled": True, "simulation.duration_s": 5400.0, "belief.transition": "keplerian-advection"}
     if budget is not None:
         over.update({"tracking.looks_per_step": budget, "tracking.allocation": "round-robin"})
     world, run = build_world(scenario_with(load_scenario("leo-meo-mix"), over))
     result = record_world(world, run, tmp_path / "t.mcap")
-    want = [line for line in _tracking_lines(world, result) if line]
+    geo = np.array([s.geo for s in object_statuses(world, result)], dtype=bool)
+    want = [line for line in _tracking_lines(world, result, geo) if line]
     assert want[0].endswith("; budget unlimited" if budget is None else "; budget 3 per sensor per step (round-robin)")
     with open_recording(tmp_path / "t.mcap") as r:
         got = trk.summary_lines(r)
