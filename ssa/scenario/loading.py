@@ -14,7 +14,7 @@ from typing import Any
 from ssa.errors import InputError
 from ssa.scenario._problems import ScenarioError, ScenarioWarning
 from ssa.scenario.limits import MAX_FILE_BYTES, MAX_NESTING, format_bytes
-from ssa.scenario.model import Scenario, overridden, validate_data
+from ssa.scenario.model import Scenario, overridden, override_warnings, validate_data
 from ssa.scenario.toml_read import NumberRangeError, line_of, read_toml
 
 DEFAULT_BUILTIN = "sbss-paper"
@@ -122,17 +122,14 @@ def load_scenario(path_or_name: str | os.PathLike, overrides: Mapping[str, Any] 
     """
     text, source = _read(path_or_name)
     scenario = _parse(text, source)
-    messages = [(f"scenario {source}", m) for m in scenario.warnings]
+    texts = [f"scenario {source}: {m}" for m in scenario.warnings]
     if overrides:
         out, shown = overridden(scenario, overrides)
-        own = set(scenario.warnings)
-        messages = [(f"scenario {source}" if m in own else f"scenario {source} after override {shown}", m)
-                    for m in out.warnings]
-        messages.sort(key=lambda pm: pm[1] not in own)  # the file's own first, as without overrides
-        scenario = out
+        own, added = override_warnings(scenario, out, shown)
+        texts, scenario = own + added, out  # the file's own first, as without overrides
     level = _caller_level()
-    for prefix, message in messages:
-        warnings.warn(ScenarioWarning(f"{prefix}: {message}"), stacklevel=level)
+    for text in texts:
+        warnings.warn(ScenarioWarning(text), stacklevel=level)
     return scenario
 
 

@@ -415,9 +415,15 @@ def scenario_with(scenario: Scenario, overrides: Mapping[str, Any]) -> Scenario:
     if not overrides:
         return scenario
     out, shown = overridden(scenario, overrides)
-    before = set(scenario.warnings)
-    for message in out.warnings:  # what the overrides made questionable, as parse_scenario warns of the file's own
-        if message not in before:
-            warnings.warn(ScenarioWarning(f"scenario {scenario.source} after override {shown}: {message}"),
-                          stacklevel=2)
+    for text in override_warnings(scenario, out, shown)[1]:  # what the overrides made questionable
+        warnings.warn(ScenarioWarning(text), stacklevel=2)
     return out
+
+
+def override_warnings(before: Scenario, after: Scenario, shown: str) -> tuple[list[str], list[str]]:
+    """The ScenarioWarning texts of ``after`` (``before`` with the overrides ``shown``
+    applied): those ``before`` had too, named by the source as the file's own, and those
+    the overrides added, naming them."""
+    own = set(before.warnings)
+    return ([f"scenario {before.source}: {m}" for m in after.warnings if m in own],
+            [f"scenario {before.source} after override {shown}: {m}" for m in after.warnings if m not in own])
